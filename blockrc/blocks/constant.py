@@ -1,0 +1,37 @@
+"""Constant source."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..framework.block import LeafBlock, as_vector
+from ..framework.sample_time import Constant as ConstantTime
+
+
+class Constant(LeafBlock):
+    """Constant source.
+
+    Ports
+    -----
+    y : output, width ``len(value)``
+
+    Equations
+    ---------
+    y(t) = value (a tunable parameter)
+
+    Timing: constant.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    value : float or array_like
+        The output value (scalar or vector).
+    """
+
+    def __init__(self, name: str, value: Any) -> None:
+        super().__init__(name)
+        v = as_vector(value, "value", name)
+        self.declare_parameter("value", v)
+        self.declare_output("y", lambda t, x, u, p: p["value"], width=v.size, depends_on=())
+        self.declare_sample_time(ConstantTime())

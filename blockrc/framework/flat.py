@@ -1,0 +1,314 @@
+"""The flattened view of a diagram: leaves with full paths, resolved wires and widths.
+
+Built once per diagram (``diagram.flat``). It resolves subsystem boundaries, infers
+port widths, checks feedthrough for algebraic loops (networkx) and fixes the order
+in which output ports are evaluated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Optional, Union
+
+import networkx as nx
+
+from ..errors import AlgebraicLoopError, DiagramError, ShapeMismatchError
+from .block import Block, LeafBlock
+from .ports import PortRef, SameAs
+from .sample_time import Constant, Continuous, Inherited, Periodic, TickClock
+
+if TYPE_CHECKING:
+    from .diagram import Diagram
+
+#: A leaf port: (leaf index, port index).
+LeafPort = tuple[int, int]
+
+
+@dataclass
+class Leaf:
+    """A leaf block at its place in the hierarchy."""
+
+    index: int
+    path: str
+    block: LeafBlock
+    input_widths: list[int] = field(default_factory=list)
+    output_widths: list[int] = field(default_factory=list)
+    #: Global signal id of each output port.
+    output_signals: list[int] = field(default_factory=list)
+    #: Global signal id feeding each input port (regular inputs only).
+    input_signals: list[int] = field(default_factory=list)
+    #: Index into FlatSystem.rates, or None if not periodic.
+    rate: Optional[int] = None
+
+    @property
+    def is_periodic(self) -> bool:
+        return self.rate is not None
+
+
+@dataclass(frozen=True)
+class Signal:
+    """One output port of one leaf: a named signal of the diagram."""
+
+    id: int
+    leaf: int
+    port: int
+    name: str  # "path.port"
+    width: int
+
+
+@dataclass(frozen=True)
+class ExternalInput:
+    """An exported input of the top diagram: fixed per context, feeds leaf inputs."""
+
+    name: str
+    width: int
+    destinations: tuple[LeafPort, ...]
+    signal: int
+
+
+class FlatSystem:
+    """Flattened, validated, sorted form of a :class:`Diagram`.
+
+    Attributes
+    ----------
+    leaves : list of Leaf
+        Every leaf block with its full path (``top/sub/leaf``).
+    signals : list of Signal
+        Every output port (and external input), with its global id.
+    order : list of int
+        Signal ids in an order where each output comes after the outputs it
+        depends on directly (feedthrough); external inputs first.
+    rates : tuple of Periodic
+        The distinct periodic sample times.
+    clock : TickClock
+        Integer-tick clock of those rates.
+    """
+
+    def __init__(self, diagram: "Diagram") -> None:
+        self.diagram = diagram
+        self.leaves: list[Leaf] = []
+        self._by_path: dict[str, Leaf] = {}
+        self._wires: list[tuple[LeafPort, LeafPort]] = []  # (leaf out) -> (leaf in)
+        self._flatten(diagram, diagram.name)
+        self._external_refs: dict[str, list[LeafPort]] = {
+            name: [d for ref in refs for d in self._resolve_destination(ref, diagram.name)]
+            for name, refs in diagram.exported_inputs.items()
+        }
+        self._resolve_widths()
+        self._number_signals()
+        self._sort()
+        rates = [leaf.block.sample_time for leaf in self.leaves if isinstance(leaf.block.sample_time, Periodic)]
+        self.rates: tuple[Periodic, ...] = tuple(dict.fromkeys(rates))
+        for leaf in self.leaves:
+            st = leaf.block.sample_time
+            if isinstance(st, Periodic):
+                leaf.rate = self.rates.index(st)
+        self.clock = TickClock(self.rates)
+        self.outputs: dict[str, int] = {
+            name: self._signal_of_source(ref, diagram.name) for name, ref in diagram.exported_outputs.items()
+        }
+
+    # ------------------------------------------------------------ queries
+    def leaf(self, path: str) -> Leaf:
+        """The leaf at full path ``path`` (the top diagram's name may be omitted)."""
+        if path in self._by_path:
+            return self._by_path[path]
+        full = f"{self.diagram.name}/{path}"
+        if full in self._by_path:
+            return self._by_path[full]
+        raise DiagramError("no leaf block at this path", block=path, expected=f"one of {list(self._by_path)[:8]} ...")
+
+    def signal(self, name: str) -> Signal:
+        """The signal named ``"path.port"`` (top name optional) or an exported output name."""
+        if name in self.outputs:
+            return self.signals[self.outputs[name]]
+        path, _, port = name.rpartition(".")
+        leaf = self.leaf(path)
+        names = leaf.block.output_names
+        if port not in names:
+            raise DiagramError("no such output port", block=leaf.path, port=port, expected=f"one of {list(names)}")
+        return self.signals[leaf.output_signals[names.index(port)]]
+
+    @property
+    def total_width(self) -> int:
+        """Sum of all signal widths."""
+        return sum(s.width for s in self.signals)
+
+    # ------------------------------------------------------------ flattening
+    def _flatten(self, diagram: "Diagram", prefix: str) -> None:
+        from .diagram import Diagram
+
+        for child in diagram.blocks:
+            path = f"{prefix}/{child.name}"
+            if isinstance(child, Diagram):
+                self._flatten(child, path)
+            else:
+                leaf = Leaf(len(self.leaves), path, child)  # type: ignore[arg-type]
+                self.leaves.append(leaf)
+                self._by_path[path] = leaf
+        for c in diagram.connections:
+            src = self._resolve_source(c.source, prefix)
+            for dst in self._resolve_destination(c.destination, prefix):
+                self._wires.append((src, dst))
+
+    def _resolve_source(self, ref: PortRef, prefix: str) -> LeafPort:
+        from .diagram import Diagram
+
+        path = f"{prefix}/{ref.block.name}"
+        if isinstance(ref.block, Diagram):
+            inner = ref.block.exported_outputs[ref.name]
+            return self._resolve_source(inner, path)
+        leaf = self._by_path[path]
+        return (leaf.index, leaf.block.output_names.index(ref.name))
+
+    def _resolve_destination(self, ref: PortRef, prefix: str) -> list[LeafPort]:
+        from .diagram import Diagram
+
+        path = f"{prefix}/{ref.block.name}"
+        if isinstance(ref.block, Diagram):
+            return [d for inner in ref.block.exported_inputs[ref.name] for d in self._resolve_destination(inner, path)]
+        leaf = self._by_path[path]
+        return [(leaf.index, leaf.block.input_names.index(ref.name))]
+
+    def _signal_of_source(self, ref: PortRef, prefix: str) -> int:
+        li, pi = self._resolve_source(ref, prefix)
+        return self.leaves[li].output_signals[pi]
+
+    # ------------------------------------------------------------ widths
+    def _resolve_widths(self) -> None:
+        src_of: dict[LeafPort, Union[LeafPort, str]] = {dst: src for src, dst in self._wires}
+        for name, dsts in self._external_refs.items():
+            for d in dsts:
+                src_of[d] = name
+        in_w: dict[LeafPort, Optional[int]] = {}
+        out_w: dict[LeafPort, Optional[int]] = {}
+        for leaf in self.leaves:
+            for p in leaf.block.inputs:
+                in_w[(leaf.index, p.index)] = p.width
+            for p in leaf.block.outputs:
+                out_w[(leaf.index, p.index)] = p.width if isinstance(p.width, int) else None
+        ext_w: dict[str, Optional[int]] = {}
+        for name, dsts in self._external_refs.items():
+            known = {in_w[d] for d in dsts if in_w[d] is not None}
+            if len(known) > 1:
+                raise ShapeMismatchError(
+                    "exported input feeds ports of different widths", block=self.diagram.name, port=name, found=sorted(known)
+                )
+            ext_w[name] = known.pop() if known else None
+        changed = True
+        while changed:
+            changed = False
+            for leaf in self.leaves:
+                for p in leaf.block.outputs:
+                    key = (leaf.index, p.index)
+                    if out_w[key] is None and isinstance(p.width, SameAs):
+                        w = in_w[(leaf.index, leaf.block.input_names.index(p.width.input_name))]
+                        if w is not None:
+                            out_w[key] = w
+                            changed = True
+            for dst, src in src_of.items():
+                w_src = ext_w[src] if isinstance(src, str) else out_w[src]
+                w_dst = in_w[dst]
+                if w_src is not None and w_dst is None:
+                    in_w[dst] = w_src
+                    changed = True
+                elif w_src is not None and w_dst is not None and w_src != w_dst:
+                    leaf = self.leaves[dst[0]]
+                    raise ShapeMismatchError(
+                        "signal width does not match the input port",
+                        block=leaf.path,
+                        port=leaf.block.inputs[dst[1]].name,
+                        expected=f"width {w_dst}",
+                        found=f"width {w_src} from {self._describe_source(src)}",
+                    )
+                elif w_src is None and w_dst is not None and isinstance(src, str):
+                    ext_w[src] = w_dst
+                    changed = True
+        for leaf in self.leaves:
+            for p in leaf.block.inputs:
+                w = in_w[(leaf.index, p.index)]
+                if w is None:
+                    raise ShapeMismatchError("cannot infer the width of an input port", block=leaf.path, port=p.name,
+                                             hint="give the width explicitly")
+                leaf.input_widths.append(w)
+            for p in leaf.block.outputs:
+                w = out_w[(leaf.index, p.index)]
+                if w is None:
+                    raise ShapeMismatchError("cannot infer the width of an output port", block=leaf.path, port=p.name,
+                                             hint="give the width explicitly")
+                leaf.output_widths.append(w)
+        self._src_of = src_of
+        self._ext_w = ext_w
+
+    def _describe_source(self, src: Union[LeafPort, str]) -> str:
+        if isinstance(src, str):
+            return f"exported input {src!r}"
+        leaf = self.leaves[src[0]]
+        return f"{leaf.path}.{leaf.block.outputs[src[1]].name}"
+
+    # ------------------------------------------------------------ signals
+    def _number_signals(self) -> None:
+        self.signals: list[Signal] = []
+        self.external_inputs: dict[str, ExternalInput] = {}
+        for name, dsts in self._external_refs.items():
+            sid = len(self.signals)
+            w = self._ext_w[name]
+            if w is None:
+                raise ShapeMismatchError("cannot infer the width of an exported input", block=self.diagram.name, port=name)
+            self.signals.append(Signal(sid, -1, -1, name, w))
+            self.external_inputs[name] = ExternalInput(name, w, tuple(dsts), sid)
+        for leaf in self.leaves:
+            for p in leaf.block.outputs:
+                sid = len(self.signals)
+                self.signals.append(Signal(sid, leaf.index, p.index, f"{leaf.path}.{p.name}", leaf.output_widths[p.index]))
+                leaf.output_signals.append(sid)
+        for leaf in self.leaves:
+            for p in leaf.block.inputs:
+                src = self._src_of[(leaf.index, p.index)]
+                if isinstance(src, str):
+                    leaf.input_signals.append(self.external_inputs[src].signal)
+                else:
+                    leaf.input_signals.append(self.leaves[src[0]].output_signals[src[1]])
+
+    # ------------------------------------------------------------ sorting
+    def _sort(self) -> None:
+        g = nx.DiGraph()
+        for s in self.signals:
+            g.add_node(s.id)
+        for leaf in self.leaves:
+            n_in = len(leaf.block.inputs)
+            for p in leaf.block.outputs:
+                for dep in p.depends_on:
+                    if dep < n_in:  # delayed reads never feed through
+                        g.add_edge(leaf.input_signals[dep], leaf.output_signals[p.index], via=(leaf.index, dep))
+        try:
+            cycle = nx.find_cycle(g)
+        except nx.NetworkXNoCycle:
+            cycle = None
+        if cycle:
+            steps = []
+            for a, b in cycle:
+                leaf_index, dep = g.edges[a, b]["via"]
+                leaf = self.leaves[leaf_index]
+                steps.append(
+                    f"{self.signals[a].name} -> {leaf.path}.{leaf.block.inputs[dep].name} -> {self.signals[b].name}"
+                )
+            raise AlgebraicLoopError(
+                "algebraic loop: these ports feed each other directly, with no state in between",
+                cycle="\n    " + "\n    ".join(steps),
+                hint="break the loop with a block that has no direct feedthrough (integrator, unit delay, ...)",
+            )
+        self.order: list[int] = list(nx.lexicographical_topological_sort(g))
+        self.graph = g
+
+
+def classify(block: Block) -> str:
+    """'periodic', 'continuous', 'constant' or 'inherited' (for drawing and reports)."""
+    st = block.sample_time if isinstance(block, LeafBlock) else Inherited()
+    if isinstance(st, Periodic):
+        return "periodic"
+    if isinstance(st, Continuous):
+        return "continuous"
+    if isinstance(st, Constant):
+        return "constant"
+    return "inherited"

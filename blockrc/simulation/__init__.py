@@ -1,0 +1,7 @@
+"""Simulation: the hybrid scheduler, its engines and results."""
+
+from .options import SimulationOptions
+from .result import SimulationResult
+from .simulator import Simulator, compiled_available, simulate
+
+__all__ = ["SimulationOptions", "SimulationResult", "Simulator", "simulate", "compiled_available"]

@@ -1,0 +1,197 @@
+"""Per-block evaluation: symbolic expressions and numeric calls.
+
+For a symbolic leaf, each callback is run once on CasADi symbols; the result is a
+named ``casadi.Function`` per block path (``"top/sub/leaf:output:y"``), used for
+numeric evaluation on the interpreted path and at events. For a non-symbolic leaf
+the Python callback is called with numpy arrays.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any, Callable, Optional
+
+import casadi as ca
+import numpy as np
+
+from ..errors import BlockDefinitionError, BlockrcError, NonFiniteValueError, SymbolicError
+from ..framework.block import BlockState
+from ..framework.flat import Leaf
+from ..framework.layout import Layout
+
+
+def function_name(path: str, tag: str) -> str:
+    """A valid CasADi function name for a block path and a callback tag."""
+    raw = re.sub(r"[^A-Za-z0-9]+", "_", f"{path}_{tag}").strip("_")
+    return raw if raw[:1].isalpha() else f"b_{raw}"
+
+
+def as_column(value: Any, width: int, leaf: Leaf, what: str) -> Any:
+    """Turn a callback's result into a CasADi column of ``width``, or raise."""
+    if isinstance(value, (ca.SX, ca.MX, ca.DM)):
+        col = ca.vec(value) if value.shape[1] != 1 else value
+    elif isinstance(value, (list, tuple)):
+        col = ca.vertcat(*[ca.vec(v) if isinstance(v, (ca.SX, ca.MX, ca.DM)) else v for v in value]) if value else ca.DM.zeros(0, 1)
+    else:
+        arr = np.asarray(value)
+        if arr.dtype == object:
+            col = ca.vertcat(*arr.reshape(-1).tolist())
+        else:
+            col = ca.DM(np.asarray(arr, dtype=float).reshape(-1, 1))
+    if col.numel() != width:
+        raise BlockDefinitionError(
+            f"{what} has the wrong size", block=leaf.path, expected=f"{width} values", found=f"{col.numel()} values"
+        )
+    return col
+
+
+def as_array(value: Any, width: int, leaf: Leaf, what: str) -> np.ndarray:
+    """Turn a numeric callback's result into a 1-D float array of ``width``, or raise."""
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise BlockDefinitionError(f"{what} is not numeric", block=leaf.path, found=repr(value)[:80]) from exc
+    if arr.size != width:
+        if arr.size == 1:
+            return np.full(width, arr[0])
+        raise BlockDefinitionError(f"{what} has the wrong size", block=leaf.path, expected=f"{width} values", found=f"{arr.size} values")
+    return arr
+
+
+class LeafSymbols:
+    """CasADi symbols standing for one leaf's arguments."""
+
+    def __init__(self, leaf: Leaf, layout: Layout) -> None:
+        b = leaf.block
+        self.t = ca.SX.sym("t")
+        self.xc = ca.SX.sym("xc", b.initial_continuous_state.size)
+        self.xd = ca.SX.sym("xd", b.initial_discrete_state.size)
+        widths = list(leaf.input_widths) + [leaf.input_widths[d.port_index] for d in b.delayed_inputs]
+        self.u = [ca.SX.sym(f"u{i}", w) for i, w in enumerate(widths)]
+        self.p = ca.SX.sym("p", layout.params[leaf.index].stop - layout.params[leaf.index].start)
+        self.args = [self.t, self.xc, self.xd, *self.u, self.p]
+
+
+def call_symbolic(
+    callback: Callable[..., Any], leaf: Leaf, layout: Layout, t: Any, xc: Any, xd: Any, u: list[Any], p: Any,
+    width: int, what: str,
+) -> Any:
+    """Run ``callback`` on CasADi arguments and check the result's size."""
+    params = layout.unpack_params(leaf.index, p)
+    try:
+        value = callback(t, BlockState(xc, xd), tuple(u), params)
+    except BlockrcError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any failure in user code is reported with its block
+        raise SymbolicError(
+            f"{what} could not be evaluated on CasADi symbols",
+            block=leaf.path,
+            found=f"{type(exc).__name__}: {exc}",
+            hint="write the callback with casadi operations, or make the block non-symbolic (symbolic=False)",
+        ) from exc
+    return as_column(value, width, leaf, what)
+
+
+class NumericLeaf:
+    """Numeric evaluation of one leaf's callbacks (per-block CasADi functions or Python)."""
+
+    def __init__(self, leaf: Leaf, layout: Layout) -> None:
+        self.leaf = leaf
+        self.layout = layout
+        b = leaf.block
+        self.n_xc = b.initial_continuous_state.size
+        self.n_xd = b.initial_discrete_state.size
+        self._outputs: list[Callable[..., np.ndarray]] = []
+        self._derivative: Optional[Callable[..., np.ndarray]] = None
+        self._update: Optional[Callable[..., np.ndarray]] = None
+        if b.symbolic:
+            self._build_symbolic()
+        else:
+            self._build_python()
+
+    # ------------------------------------------------------------ building
+    def _build_symbolic(self) -> None:
+        leaf, layout, b = self.leaf, self.layout, self.leaf.block
+        s = LeafSymbols(leaf, layout)
+        names = [f"u{i}" for i in range(len(s.u))]
+        in_names = ["t", "xc", "xd", *names, "p"]
+
+        def make(cb: Callable[..., Any], width: int, what: str, tag: str) -> Callable[..., np.ndarray]:
+            expr = call_symbolic(cb, leaf, layout, s.t, s.xc, s.xd, s.u, s.p, width, what)
+            try:
+                fn = ca.Function(function_name(leaf.path, tag), s.args, [expr], in_names, ["y"])
+            except RuntimeError as exc:
+                raise BlockDefinitionError(
+                    f"{what} uses a symbol that is not one of its arguments", block=leaf.path, found=str(exc)[:200]
+                ) from exc
+
+            def call(t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+                return np.asarray(fn(t, xc, xd, *u, p)).reshape(-1)
+
+            call.function = fn  # type: ignore[attr-defined]
+            return call
+
+        for port in b.outputs:
+            self._outputs.append(make(port.callback, leaf.output_widths[port.index], f"output {port.name!r}", f"output_{port.name}"))
+        if b.derivative_callback is not None:
+            self._derivative = make(b.derivative_callback, self.n_xc, "derivative", "derivative")
+        if b.update_callback is not None:
+            self._update = make(b.update_callback, self.n_xd, "update", "update")
+
+    def _build_python(self) -> None:
+        leaf, layout, b = self.leaf, self.layout, self.leaf.block
+
+        def make(cb: Callable[..., Any], width: int, what: str) -> Callable[..., np.ndarray]:
+            def call(t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+                params = layout.unpack_params(leaf.index, p)
+                try:
+                    value = cb(t, BlockState(xc, xd), tuple(u), params)
+                except BlockrcError:
+                    raise
+                except Exception as exc:  # noqa: BLE001
+                    raise BlockDefinitionError(
+                        f"{what} raised an exception", block=leaf.path, time=t, found=f"{type(exc).__name__}: {exc}"
+                    ) from exc
+                return as_array(value, width, leaf, what)
+
+            return call
+
+        for port in b.outputs:
+            self._outputs.append(make(port.callback, leaf.output_widths[port.index], f"output {port.name!r}"))
+        if b.derivative_callback is not None:
+            self._derivative = make(b.derivative_callback, self.n_xc, "derivative")
+        if b.update_callback is not None:
+            self._update = make(b.update_callback, self.n_xd, "update")
+
+    # ------------------------------------------------------------ calls
+    def output(self, j: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+        y = self._outputs[j](t, xc, xd, u, p)
+        if not np.all(np.isfinite(y)):
+            port = self.leaf.block.outputs[j].name
+            raise NonFiniteValueError(
+                "block output is not finite", block=self.leaf.path, port=port, time=t, found=y,
+                hint="check the block's inputs and parameters at this time",
+            )
+        return y
+
+    def derivative(self, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+        assert self._derivative is not None
+        d = self._derivative(t, xc, xd, u, p)
+        if not np.all(np.isfinite(d)):
+            raise NonFiniteValueError(
+                "state derivative is not finite", block=self.leaf.path, time=t, found=d,
+                hint="check the block's inputs and parameters at this time",
+            )
+        return d
+
+    def update(self, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+        if self._update is None:
+            return xd
+        xd_new = self._update(t, xc, xd, u, p)
+        if not np.all(np.isfinite(xd_new)):
+            raise NonFiniteValueError("discrete update is not finite", block=self.leaf.path, time=t, found=xd_new)
+        return xd_new
+
+    @property
+    def has_derivative(self) -> bool:
+        return self._derivative is not None

@@ -1,0 +1,132 @@
+"""Continuous-time engines: integrate one interval between events.
+
+Both engines integrate ``xc`` over ``[ta, tb]`` with the held outputs, history,
+parameters and inputs fixed, and return the state and all signals at the
+interval's Chebyshev-Lobatto nodes.
+
+* :class:`CompiledEngine` -- CVODES (through CasADi) on the fused expression
+  graph; no Python runs per integrator step.
+* :class:`InterpretedEngine` -- scipy ``solve_ivp`` with a Python right-hand side
+  evaluating block by block.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..errors import SolverError
+from ..framework.layout import Layout
+from .evaluation import FusedSystem, NumericSystem
+from .history import unit_nodes
+from .options import SimulationOptions
+
+Interval = tuple[np.ndarray, np.ndarray, np.ndarray]  # times (K,), xc (K, nx), signals (K, n_sig)
+
+
+class CompiledEngine:
+    """Integrates the fused system with CVODES on a normalised time grid."""
+
+    name = "compiled"
+
+    def __init__(self, fused: FusedSystem, layout: Layout, options: SimulationOptions) -> None:
+        self.layout = layout
+        self.options = options
+        k = options.nodes
+        self.nodes = unit_nodes(k)
+        jit = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}} if options.jit else {}
+        self.signals_map = fused.signals_fn.map(k)
+        if options.jit:
+            self.signals_map = self._jitted(self.signals_map, "blockrc_signals_map")
+        self.integrator = None
+        if layout.nx:
+            tau = ca.SX.sym("tau")
+            ta = ca.SX.sym("ta")
+            h = ca.SX.sym("h")
+            rest = ca.vertcat(fused.held, fused.hist, fused.p, fused.ext)
+            xdot = fused.ode_fn(ta + h * tau, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
+            method = (options.method or "bdf").lower()
+            if method not in ("bdf", "adams"):
+                raise SolverError("unknown compiled integration method", expected="'bdf' or 'adams'", found=method)
+            opts: dict[str, Any] = {
+                "reltol": options.rtol,
+                "abstol": options.atol,
+                "max_num_steps": options.max_steps,
+                "linear_multistep_method": method,
+                "nonlinear_solver_iteration": "newton" if method == "bdf" else "functional",
+                **jit,
+            }
+            dae = {"x": fused.xc, "p": ca.vertcat(ta, h, rest), "ode": h * xdot, "t": tau}
+            self.integrator = ca.integrator("blockrc_interval", "cvodes", dae, 0.0, self.nodes[1:], opts)
+
+    @staticmethod
+    def _jitted(fn: ca.Function, name: str) -> ca.Function:
+        return ca.Function(name, fn.mx_in(), fn.call(fn.mx_in()), {"jit": True, "compiler": "shell"})  # pragma: no cover
+
+    def integrate(
+        self, ta: float, tb: float, xc0: np.ndarray, held: np.ndarray, hist: np.ndarray, p: np.ndarray, ext: np.ndarray
+    ) -> Interval:
+        times = ta + (tb - ta) * self.nodes
+        times[-1] = tb
+        if self.integrator is not None and tb > ta:
+            par = np.concatenate(([ta, tb - ta], held, hist, p, ext))
+            try:
+                out = self.integrator(x0=xc0, p=par)
+            except RuntimeError as exc:
+                raise SolverError(
+                    "the integrator (CVODES) failed to advance",
+                    time=f"in [{ta!r}, {tb!r}] s",
+                    found=str(exc).splitlines()[-1][:200],
+                    hint="loosen rtol/atol, shorten max_interval_s, or try method='adams' / path='interpreted'",
+                ) from exc
+            xs = np.column_stack([xc0, np.asarray(out["xf"])]).T
+        else:
+            xs = np.tile(xc0, (len(times), 1))
+        sig = np.asarray(self.signals_map(times[None, :], xs.T, held, hist, p, ext)).T
+        return times, xs, sig
+
+
+class InterpretedEngine:
+    """Integrates with scipy's ``solve_ivp`` and a block-by-block Python RHS."""
+
+    name = "interpreted"
+
+    def __init__(self, numeric: NumericSystem, layout: Layout, options: SimulationOptions) -> None:
+        self.numeric = numeric
+        self.layout = layout
+        self.options = options
+        self.nodes = unit_nodes(options.nodes)
+
+    def integrate(
+        self, ta: float, tb: float, xc0: np.ndarray, held: np.ndarray, hist: np.ndarray, p: np.ndarray, ext: np.ndarray,
+        xd: list[np.ndarray] | None = None,
+    ) -> Interval:
+        num = self.numeric
+        xd = xd if xd is not None else [np.zeros(0)] * len(num.leaves)
+        times = ta + (tb - ta) * self.nodes
+        times[-1] = tb
+
+        def signals(t: float, x: np.ndarray) -> np.ndarray:
+            return num.signals(t, x, xd, held, hist, p, ext)
+
+        if self.layout.nx and tb > ta:
+            fun: Callable[[float, np.ndarray], np.ndarray] = lambda t, x: num.derivatives(t, x, xd, signals(t, x), hist, p)
+            sol = solve_ivp(
+                fun, (ta, tb), xc0, method=self.options.method or "DOP853", t_eval=times,
+                rtol=self.options.rtol, atol=self.options.atol,
+            )
+            if sol.status != 0:
+                raise SolverError(
+                    "the integrator (solve_ivp) failed to advance",
+                    time=f"in [{ta!r}, {tb!r}] s",
+                    found=sol.message,
+                    hint="loosen rtol/atol, shorten max_interval_s, or try another method",
+                )
+            xs = sol.y.T
+        else:
+            xs = np.tile(xc0, (len(times), 1))
+        sig = np.array([signals(t, x) for t, x in zip(times, xs)])
+        return times, xs, sig

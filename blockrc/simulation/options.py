@@ -1,0 +1,62 @@
+"""Simulation options."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Optional
+
+from ..errors import ParameterError
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """How a diagram is simulated.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Relative and absolute tolerance of the variable-step integrator.
+    path : {"auto", "compiled", "interpreted"}
+        ``"compiled"`` fuses the continuous part into one CasADi function and
+        integrates it with CVODES (no Python per step); ``"interpreted"`` evaluates
+        block by block in Python under scipy's ``solve_ivp``. ``"auto"`` picks
+        compiled whenever every non-periodic block is symbolic.
+    method : str, optional
+        Integrator: for the compiled path ``"bdf"`` (default) or ``"adams"``
+        (CVODES); for the interpreted path any ``solve_ivp`` method (default
+        ``"DOP853"``).
+    nodes : int
+        Chebyshev-Lobatto nodes per integration interval: the recorded samples,
+        the dense output and the delay history are polynomials of degree
+        ``nodes - 1`` on each interval.
+    max_interval_s : float, optional
+        Longest integration interval. Default: the shortest transport delay, and
+        at most a twentieth of the run.
+    max_steps : int
+        Maximum number of integrator steps per interval.
+    jit : bool
+        Generate C for the fused functions and compile it with gcc (compiled path).
+    """
+
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    path: str = "auto"
+    method: Optional[str] = None
+    nodes: int = 17
+    max_interval_s: Optional[float] = None
+    max_steps: int = 100_000
+    jit: bool = False
+
+    def __post_init__(self) -> None:
+        if self.path not in ("auto", "compiled", "interpreted"):
+            raise ParameterError("unknown simulation path", expected="'auto', 'compiled' or 'interpreted'", found=repr(self.path))
+        if not (self.rtol > 0 and self.atol > 0):
+            raise ParameterError("tolerances must be positive", found=f"rtol={self.rtol}, atol={self.atol}")
+        if self.nodes < 2:
+            raise ParameterError("nodes must be at least 2", found=self.nodes)
+        if self.max_interval_s is not None and not self.max_interval_s > 0:
+            raise ParameterError("max_interval_s must be positive", found=self.max_interval_s)
+
+    def with_(self, **changes: object) -> "SimulationOptions":
+        """A copy with some fields changed."""
+        return replace(self, **changes)  # type: ignore[arg-type]

@@ -1,0 +1,151 @@
+"""Simulation results: named signals over time, dense output, CSV and plots."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any, Iterable, Optional, Sequence, Union
+
+import numpy as np
+
+from ..errors import DiagramError
+from ..framework.flat import FlatSystem
+from ..framework.layout import Layout
+from .history import evaluate, fit
+
+
+class SimulationResult:
+    """Time, signals and states of one run.
+
+    Samples are taken at the Chebyshev-Lobatto nodes of every integration interval
+    (so an event instant appears twice: the value just before and just after it).
+    :meth:`sample` evaluates any signal at any time from the per-interval
+    polynomials (dense output, right-continuous at events).
+
+    Examples
+    --------
+    >>> r = simulate(diagram, 1.0)                       # doctest: +SKIP
+    >>> r.time, r["plant.y"]                             # doctest: +SKIP
+    >>> r.sample("plant.y", np.linspace(0, 1, 101))      # doctest: +SKIP
+    """
+
+    def __init__(self, flat: FlatSystem, layout: Layout) -> None:
+        self.flat = flat
+        self.layout = layout
+        self._t: list[np.ndarray] = []
+        self._x: list[np.ndarray] = []
+        self._s: list[np.ndarray] = []
+        self._cache: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
+        self.events: list[float] = []
+        self.engine = ""
+
+    # ------------------------------------------------------------ recording
+    def append(self, times: np.ndarray, xc: np.ndarray, signals: np.ndarray) -> None:
+        self._t.append(times)
+        self._x.append(xc)
+        self._s.append(signals)
+        self._cache = None
+
+    def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self._cache is None:
+            if self._t:
+                self._cache = (np.concatenate(self._t), np.concatenate(self._x), np.concatenate(self._s))
+            else:
+                self._cache = (np.zeros(0), np.zeros((0, self.layout.nx)), np.zeros((0, self.layout.n_signals)))
+        return self._cache
+
+    # ------------------------------------------------------------ access
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times [s], nondecreasing."""
+        return self._arrays()[0]
+
+    @property
+    def names(self) -> list[str]:
+        """Names of all signals (``path.port``) and exported outputs."""
+        return [s.name for s in self.flat.signals] + list(self.flat.outputs)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """Samples of signal ``name``: array (n_samples, width)."""
+        sid = self.flat.signal(name).id
+        return self._arrays()[2][:, self.layout.signal[sid]]
+
+    def state(self, path: str) -> np.ndarray:
+        """Continuous state samples of the leaf at ``path``: (n_samples, n_states)."""
+        leaf = self.flat.leaf(path)
+        return self._arrays()[1][:, self.layout.xc[leaf.index]]
+
+    def sample(self, name: str, times: Union[float, Sequence[float], np.ndarray]) -> np.ndarray:
+        """Dense output: signal ``name`` at arbitrary ``times`` (n, width)."""
+        sid = self.flat.signal(name).id
+        sl = self.layout.signal[sid]
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        starts = np.array([seg[0] for seg in self._t])
+        if not len(starts):
+            raise DiagramError("the result is empty")
+        out = np.empty((t.size, sl.stop - sl.start))
+        idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
+        for i in np.unique(idx):
+            seg_t, seg_s = self._t[i], self._s[i][:, sl]
+            mask = idx == i
+            if seg_t[-1] > seg_t[0]:
+                out[mask] = evaluate(seg_t[0], seg_t[-1], fit(seg_s), t[mask])
+            else:
+                out[mask] = seg_s[-1]
+        return out
+
+    def to_numpy(self, names: Optional[Iterable[str]] = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """``(time, {name: samples})`` for the given (default: all) signals."""
+        names = list(names) if names is not None else [s.name for s in self.flat.signals]
+        return self.time, {n: self[n] for n in names}
+
+    def columns(self, names: Optional[Iterable[str]] = None) -> tuple[list[str], np.ndarray]:
+        """Column headers and a 2-D table (time first), one column per component."""
+        t, data = self.to_numpy(names)
+        headers = ["time"]
+        cols = [t[:, None]]
+        for n, v in data.items():
+            headers += [n] if v.shape[1] == 1 else [f"{n}[{i}]" for i in range(v.shape[1])]
+            cols.append(v)
+        return headers, np.hstack(cols)
+
+    def to_csv(self, path: Union[str, Path], names: Optional[Iterable[str]] = None) -> Path:
+        """Write the signals to a CSV file (one column per component)."""
+        headers, table = self.columns(names)
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(headers)
+            w.writerows(table.tolist())
+        return path
+
+    def plot(self, names: Optional[Sequence[str]] = None, ax: Any = None, path: Optional[Union[str, Path]] = None) -> Any:
+        """Plot signals against time (matplotlib); save to ``path`` if given."""
+        import matplotlib
+
+        if path is not None:
+            matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        names = list(names) if names is not None else [s.name for s in self.flat.signals if s.leaf >= 0][:8]
+        if ax is None:
+            fig, ax = plt.subplots(figsize=(8, 4.5))
+        else:
+            fig = ax.figure
+        t = self.time
+        for n in names:
+            v = self[n]
+            for i in range(v.shape[1]):
+                ax.plot(t, v[:, i], label=n if v.shape[1] == 1 else f"{n}[{i}]")
+        ax.set_xlabel("time [s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="small")
+        if path is not None:
+            fig.tight_layout()
+            fig.savefig(path, dpi=120)
+            plt.close(fig)
+        return ax
+
+    def __repr__(self) -> str:
+        return f"SimulationResult({len(self.time)} samples, {len(self.flat.signals)} signals, engine={self.engine!r})"
