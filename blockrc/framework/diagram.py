@@ -236,7 +236,11 @@ class DiagramBuilder:
             {k: tuple(v) for k, v in self._exported_inputs.items()},
             dict(self._exported_outputs),
         )
-        diagram.flat  # noqa: B018 - validates widths, feedthrough and loops now
+        from .flat import FlatSystem
+
+        # Validate widths, feedthrough and loops now. A diagram with exported inputs
+        # may leave widths open until it is embedded (its parent checks again).
+        FlatSystem(diagram, lenient=bool(self._exported_inputs))
         self._built = True
         return diagram
 

@@ -84,8 +84,9 @@ class FlatSystem:
         Integer-tick clock of those rates.
     """
 
-    def __init__(self, diagram: "Diagram") -> None:
+    def __init__(self, diagram: "Diagram", lenient: bool = False) -> None:
         self.diagram = diagram
+        self.lenient = lenient
         self.leaves: list[Leaf] = []
         self._by_path: dict[str, Leaf] = {}
         self._wires: list[tuple[LeafPort, LeafPort]] = []  # (leaf out) -> (leaf in)
@@ -227,13 +228,17 @@ class FlatSystem:
         for leaf in self.leaves:
             for p in leaf.block.inputs:
                 w = in_w[(leaf.index, p.index)]
-                if w is None:
+                if w is None and self.lenient:
+                    w = 0
+                elif w is None:
                     raise ShapeMismatchError("cannot infer the width of an input port", block=leaf.path, port=p.name,
                                              hint="give the width explicitly")
                 leaf.input_widths.append(w)
             for p in leaf.block.outputs:
                 w = out_w[(leaf.index, p.index)]
-                if w is None:
+                if w is None and self.lenient:
+                    w = 0
+                elif w is None:
                     raise ShapeMismatchError("cannot infer the width of an output port", block=leaf.path, port=p.name,
                                              hint="give the width explicitly")
                 leaf.output_widths.append(w)
@@ -253,7 +258,9 @@ class FlatSystem:
         for name, dsts in self._external_refs.items():
             sid = len(self.signals)
             w = self._ext_w[name]
-            if w is None:
+            if w is None and self.lenient:
+                w = 0
+            elif w is None:
                 raise ShapeMismatchError("cannot infer the width of an exported input", block=self.diagram.name, port=name)
             self.signals.append(Signal(sid, -1, -1, name, w))
             self.external_inputs[name] = ExternalInput(name, w, tuple(dsts), sid)

@@ -101,6 +101,8 @@ class Layout:
             off += size
             if len(shape) == 2:
                 out[name] = _reshape(chunk, shape)
+            elif not shape:
+                out[name] = chunk[0]  # type: ignore[index]
             else:
                 out[name] = chunk
         return out

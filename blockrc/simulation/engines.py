@@ -64,7 +64,9 @@ class CompiledEngine:
 
     @staticmethod
     def _jitted(fn: ca.Function, name: str) -> ca.Function:
-        return ca.Function(name, fn.mx_in(), fn.call(fn.mx_in()), {"jit": True, "compiler": "shell"})  # pragma: no cover
+        """The same function, compiled to C with gcc (CasADi's JIT through the shell)."""
+        ins = fn.mx_in()
+        return ca.Function(name, ins, fn.call(ins), {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
 
     def integrate(
         self, ta: float, tb: float, xc0: np.ndarray, held: np.ndarray, hist: np.ndarray, p: np.ndarray, ext: np.ndarray

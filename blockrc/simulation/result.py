@@ -46,6 +46,12 @@ class SimulationResult:
         self._s.append(signals)
         self._cache = None
 
+    def drop_last(self) -> None:
+        """Remove the last recorded segment."""
+        for seq in (self._t, self._x, self._s):
+            seq.pop()
+        self._cache = None
+
     def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._cache is None:
             if self._t:
@@ -89,7 +95,12 @@ class SimulationResult:
             seg_t, seg_s = self._t[i], self._s[i][:, sl]
             mask = idx == i
             if seg_t[-1] > seg_t[0]:
-                out[mask] = evaluate(seg_t[0], seg_t[-1], fit(seg_s), t[mask])
+                values = evaluate(seg_t[0], seg_t[-1], fit(seg_s), t[mask]).reshape(-1, seg_s.shape[1])
+                flat_cols = np.ptp(seg_s, axis=0) == 0  # held signals stay exact
+                values[:, flat_cols] = seg_s[0, flat_cols]
+                out[mask] = values
+                out[mask & (t == seg_t[0])] = seg_s[0]  # exact at the recorded ends
+                out[mask & (t == seg_t[-1])] = seg_s[-1]
             else:
                 out[mask] = seg_s[-1]
         return out

@@ -143,6 +143,7 @@ class Simulator:
             for a, b in zip(edges[:-1], edges[1:]):
                 track.add_initial(a, b)
                 self._add_break(b + tau)
+        self._final_point = False
         self._initialized = True
 
     def _init_held(self) -> None:
@@ -166,9 +167,13 @@ class Simulator:
         clock = self.flat.clock
         while True:
             t = self._t
+            event_signals = None
             if self._next_tick is not None and clock.to_time(self._next_tick) <= t:
-                self._events(self._next_tick)
+                event_signals = self._events(self._next_tick)
             if t >= stop:
+                if event_signals is not None:  # record the values just after the final event
+                    self.result.append(np.array([t]), self._xc[None, :].copy(), event_signals[None, :])
+                    self._final_point = True
                 return
             tb = stop
             if self._next_tick is not None:
@@ -188,7 +193,7 @@ class Simulator:
             hist[slot.history] = track.parameter_vector(0.5 * (ta + tb) - slot.spec.delay_s)
         return hist
 
-    def _events(self, tick: int) -> None:
+    def _events(self, tick: int) -> np.ndarray:
         flat, lay, clock = self.flat, self.layout, self.flat.clock
         t = clock.to_time(tick)
         hitting = {r for r in range(len(flat.rates)) if clock.hits(r, tick)}
@@ -205,6 +210,7 @@ class Simulator:
             self._xd[i] = x
         self.result.events.append(t)
         self._next_tick = min(clock.next_hit(r, tick + 1) for r in range(len(flat.rates)))
+        return sig
 
     def _interval(self, ta: float, tb: float) -> None:
         lay = self.layout
@@ -217,6 +223,9 @@ class Simulator:
         if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(xs))):
             self._diagnose(ta, tb, hist)
             raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
+        if self._final_point:  # the next interval starts with the same values
+            self.result.drop_last()
+            self._final_point = False
         self.result.append(times, xs, sig)
         self._xc = xs[-1].copy()
         self._t = tb

@@ -1,0 +1,53 @@
+"""The paper's two-link planar arm (Sec. 4) and its controllers.
+
+Parameters (numeric or symbolic), the CasADi builders of eq. (14), the
+input-affine form used by :mod:`blockrc.symbolic`, and the inverse-dynamics
+laws (15)-(17). The case file ships as ``blockrc/robots/data/paper-arm.json``.
+"""
+
+from .case import load_case
+from .inverse_dynamics import (
+    PD_KP,
+    PD_KV,
+    PID_KI,
+    PID_KP,
+    PID_KV,
+    inverse_dynamics_torque,
+    pd_law,
+    pid_law,
+)
+from .parameters import PARAMETER_NAMES, ArmParameters, ArmSymbols, uncertainty_draw
+from .two_link_arm import (
+    coriolis_matrix,
+    forward_dynamics,
+    friction_torque,
+    gravity_vector,
+    input_affine_form,
+    kinetic_energy,
+    mass_matrix,
+    potential_energy,
+)
+
+__all__ = [
+    "PARAMETER_NAMES",
+    "PD_KP",
+    "PD_KV",
+    "PID_KI",
+    "PID_KP",
+    "PID_KV",
+    "ArmParameters",
+    "ArmSymbols",
+    "coriolis_matrix",
+    "forward_dynamics",
+    "friction_torque",
+    "gravity_vector",
+    "input_affine_form",
+    "inverse_dynamics_torque",
+    "kinetic_energy",
+    "load_case",
+    "mass_matrix",
+    "pd_law",
+    "pid_law",
+    "potential_energy",
+    "uncertainty_draw",
+]
