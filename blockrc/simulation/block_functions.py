@@ -145,7 +145,8 @@ class NumericLeaf:
             def call(t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
                 params = layout.unpack_params(leaf.index, p)
                 try:
-                    value = cb(t, BlockState(xc, xd), tuple(u), params)
+                    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                        value = cb(t, BlockState(xc, xd), tuple(u), params)
                 except BlockrcError:
                     raise
                 except Exception as exc:  # noqa: BLE001
