@@ -13,7 +13,8 @@ from typing import Any
 import casadi as ca
 
 from .parameters import ArmParameterLike
-from .two_link_arm import _combine, as_pair, coriolis_matrix, gravity_vector, mass_matrix
+from ._signals import as_pair, casadi_errors
+from .two_link_arm import coriolis_matrix, gravity_vector, mass_matrix
 
 PD_KP = 64.0
 PD_KV = 16.0
@@ -42,12 +43,12 @@ def inverse_dynamics_torque(q: Any, qd: Any, v: Any, p_hat: ArmParameterLike) ->
         ``tau = Mh(q) v + Ch(q, qd) qd + gh(q)`` [N m], 2 x 1.
     """
     v, qd_col = as_pair(v, "v"), as_pair(qd, "qd")
-    return _combine(
-        "inverse_dynamics_torque",
-        lambda: ca.mtimes(mass_matrix(q, p_hat), v)
-        + ca.mtimes(coriolis_matrix(q, qd, p_hat), qd_col)
-        + gravity_vector(q, p_hat),
-    )
+    with casadi_errors("inverse_dynamics_torque"):
+        return (
+            ca.mtimes(mass_matrix(q, p_hat), v)
+            + ca.mtimes(coriolis_matrix(q, qd, p_hat), qd_col)
+            + gravity_vector(q, p_hat)
+        )
 
 
 def pd_law(
@@ -73,7 +74,8 @@ def pd_law(
     """
     q, qd = as_pair(q, "q"), as_pair(qd, "qd")
     q_ref, qd_ref, qdd_ref = as_pair(q_ref, "q_ref"), as_pair(qd_ref, "qd_ref"), as_pair(qdd_ref, "qdd_ref")
-    return _combine("pd_law", lambda: qdd_ref + kv * (qd_ref - qd) + kp * (q_ref - q))
+    with casadi_errors("pd_law"):
+        return qdd_ref + kv * (qd_ref - qd) + kp * (q_ref - q)
 
 
 def pid_law(
@@ -112,4 +114,5 @@ def pid_law(
     """
     integral = as_pair(error_integral, "error_integral")
     pd = pd_law(q, qd, q_ref, qd_ref, qdd_ref, kp, kv)
-    return _combine("pid_law", lambda: pd + ki * integral)
+    with casadi_errors("pid_law"):
+        return pd + ki * integral

@@ -26,7 +26,7 @@ Pair = tuple[float, float]
 
 
 def _pair(value: Any, name: str, allow_zero: bool) -> Pair:
-    """Two finite floats, positive (or non-negative), or a ParameterError."""
+    """Two finite floats, checked positive (or non-negative)."""
     try:
         array = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -171,7 +171,7 @@ class ArmParameters:
 
 @dataclass(frozen=True, eq=False)
 class ArmSymbols:
-    """Arm parameters as CasADi scalars, with the flat vector they index.
+    """Arm parameters as CasADi scalars indexing one vector.
 
     Parameters
     ----------

@@ -22,49 +22,10 @@ from __future__ import annotations
 from typing import Any
 
 import casadi as ca
-import numpy as np
 
-from ..errors import ParameterError, SymbolicError
+from ..errors import ParameterError
+from ._signals import as_pair, casadi_errors
 from .parameters import ArmParameterLike
-
-
-def as_pair(value: Any, name: str) -> Any:
-    """A 2-vector signal as a CasADi column (numbers become a DM).
-
-    Parameters
-    ----------
-    value : casadi.SX, casadi.MX, casadi.DM or array_like
-        Two entries.
-    name : str
-        Name of the signal, for the error message.
-
-    Returns
-    -------
-    casadi.SX, casadi.MX or casadi.DM
-        Shape ``(2, 1)``.
-    """
-    if not isinstance(value, (ca.SX, ca.MX, ca.DM)):
-        try:
-            value = ca.DM(np.asarray(value, dtype=float).reshape(-1))
-        except (TypeError, ValueError, NotImplementedError) as exc:
-            raise ParameterError(f"{name} must be numeric or a CasADi expression", parameter=name) from exc
-    if value.numel() != 2:
-        raise ParameterError(
-            f"{name} must have two entries (one per joint)", parameter=name, expected="2 x 1", found=value.shape
-        )
-    return ca.reshape(value, 2, 1)
-
-
-def _combine(builder: str, make: Any) -> Any:
-    """Run ``make()``, wrapping CasADi type clashes (SX with MX)."""
-    try:
-        return make()
-    except (RuntimeError, NotImplementedError, TypeError) as exc:
-        raise SymbolicError(
-            f"cannot build {builder}",
-            function=builder,
-            hint="signals and parameters must not mix casadi.SX and casadi.MX",
-        ) from exc
 
 
 def mass_matrix(q: Any, p: ArmParameterLike) -> Any:
@@ -84,15 +45,12 @@ def mass_matrix(q: Any, p: ArmParameterLike) -> Any:
     """
     q = as_pair(q, "q")
     (j1, j2), (m1, m2), (lc1, lc2), (l1, _) = p.J, p.m, p.lc, p.l
-
-    def make() -> Any:
+    with casadi_errors("mass_matrix"):
         c2 = ca.cos(q[1])
         m11 = j1 + m1 * lc1**2 + j2 + m2 * (l1**2 + lc2**2 + 2 * l1 * lc2 * c2)
         m12 = j2 + m2 * (lc2**2 + l1 * lc2 * c2)
         m22 = j2 + m2 * lc2**2
         return ca.vertcat(ca.horzcat(m11, m12), ca.horzcat(m12, m22))
-
-    return _combine("mass_matrix", make)
 
 
 def coriolis_matrix(q: Any, qd: Any, p: ArmParameterLike) -> Any:
@@ -113,12 +71,9 @@ def coriolis_matrix(q: Any, qd: Any, p: ArmParameterLike) -> Any:
         ``C``, 2 x 2 [kg m^2/s]; ``dM/dt - 2 C`` is skew-symmetric.
     """
     q, qd = as_pair(q, "q"), as_pair(qd, "qd")
-
-    def make() -> Any:
+    with casadi_errors("coriolis_matrix"):
         h = -p.m[1] * p.l[0] * p.lc[1] * ca.sin(q[1])
         return ca.vertcat(ca.horzcat(h * qd[1], h * (qd[0] + qd[1])), ca.horzcat(-h * qd[0], 0))
-
-    return _combine("coriolis_matrix", make)
 
 
 def gravity_vector(q: Any, p: ArmParameterLike) -> Any:
@@ -138,12 +93,9 @@ def gravity_vector(q: Any, p: ArmParameterLike) -> Any:
     """
     q = as_pair(q, "q")
     (m1, m2), (lc1, lc2), (l1, _), g0 = p.m, p.lc, p.l, p.g0
-
-    def make() -> Any:
+    with casadi_errors("gravity_vector"):
         second = m2 * lc2 * g0 * ca.cos(q[0] + q[1])
         return ca.vertcat((m1 * lc1 + m2 * l1) * g0 * ca.cos(q[0]) + second, second)
-
-    return _combine("gravity_vector", make)
 
 
 def potential_energy(q: Any, p: ArmParameterLike) -> Any:
@@ -164,10 +116,8 @@ def potential_energy(q: Any, p: ArmParameterLike) -> Any:
     """
     q = as_pair(q, "q")
     (m1, m2), (lc1, lc2), (l1, _), g0 = p.m, p.lc, p.l, p.g0
-    return _combine(
-        "potential_energy",
-        lambda: (m1 * lc1 + m2 * l1) * g0 * ca.sin(q[0]) + m2 * lc2 * g0 * ca.sin(q[0] + q[1]),
-    )
+    with casadi_errors("potential_energy"):
+        return (m1 * lc1 + m2 * l1) * g0 * ca.sin(q[0]) + m2 * lc2 * g0 * ca.sin(q[0] + q[1])
 
 
 def kinetic_energy(q: Any, qd: Any, p: ArmParameterLike) -> Any:
@@ -188,7 +138,9 @@ def kinetic_energy(q: Any, qd: Any, p: ArmParameterLike) -> Any:
         The kinetic energy, scalar.
     """
     qd = as_pair(qd, "qd")
-    return _combine("kinetic_energy", lambda: 0.5 * ca.mtimes([qd.T, mass_matrix(q, p), qd]))
+    inertia = mass_matrix(q, p)
+    with casadi_errors("kinetic_energy"):
+        return 0.5 * ca.mtimes([qd.T, inertia, qd])
 
 
 def friction_torque(qd: Any, p: ArmParameterLike) -> Any:
@@ -207,7 +159,8 @@ def friction_torque(qd: Any, p: ArmParameterLike) -> Any:
         ``(d1 qd1, d2 qd2)``, 2 x 1.
     """
     qd = as_pair(qd, "qd")
-    return _combine("friction_torque", lambda: ca.vertcat(p.d[0] * qd[0], p.d[1] * qd[1]))
+    with casadi_errors("friction_torque"):
+        return ca.vertcat(p.d[0] * qd[0], p.d[1] * qd[1])
 
 
 def forward_dynamics(q: Any, qd: Any, tau: Any, p: ArmParameterLike) -> Any:
@@ -229,17 +182,14 @@ def forward_dynamics(q: Any, qd: Any, tau: Any, p: ArmParameterLike) -> Any:
     casadi.SX, casadi.MX or casadi.DM
         ``qdd = M^-1 (tau - C qd - g - D qd)`` [rad/s^2], 2 x 1.
     """
-    tau = as_pair(tau, "tau")
-    rhs = _combine(
-        "forward_dynamics",
-        lambda: tau - ca.mtimes(coriolis_matrix(q, qd, p), as_pair(qd, "qd")) - gravity_vector(q, p)
-        - friction_torque(qd, p),
-    )
-    return _combine("forward_dynamics", lambda: ca.solve(mass_matrix(q, p), rhs))
+    tau, qd_col = as_pair(tau, "tau"), as_pair(qd, "qd")
+    with casadi_errors("forward_dynamics"):
+        bias = ca.mtimes(coriolis_matrix(q, qd, p), qd_col) + gravity_vector(q, p) + friction_torque(qd, p)
+        return ca.solve(mass_matrix(q, p), tau - bias)
 
 
 def input_affine_form(x: Any, p: ArmParameterLike) -> tuple[Any, Any, Any]:
-    """The arm as ``x' = f(x) + g(x) u``, ``y = h(x)`` (eq. 5-6, MIMO).
+    """The arm as the input-affine system of eq. (5)-(6), MIMO.
 
     Parameters
     ----------
@@ -265,11 +215,8 @@ def input_affine_form(x: Any, p: ArmParameterLike) -> tuple[Any, Any, Any]:
             found=f"{type(x).__name__} {getattr(x, 'shape', '')}",
         )
     q, qd = x[0:2], x[2:4]
-
-    def make() -> tuple[Any, Any, Any]:
+    with casadi_errors("input_affine_form"):
         inverse = ca.inv(mass_matrix(q, p))
         bias = ca.mtimes(coriolis_matrix(q, qd, p), qd) + gravity_vector(q, p) + friction_torque(qd, p)
-        zeros = type(x).zeros(2, 2)
-        return ca.vertcat(qd, -ca.mtimes(inverse, bias)), ca.vertcat(zeros, inverse), q
-
-    return _combine("input_affine_form", make)
+        drift = ca.vertcat(qd, -ca.mtimes(inverse, bias))
+        return drift, ca.vertcat(type(x).zeros(2, 2), inverse), q

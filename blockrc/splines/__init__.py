@@ -1,4 +1,4 @@
-"""Uniform B-splines for the paper's trajectory generator (Sec. 2.1).
+"""Uniform B-splines of the trajectory generator (Sec. 2.1).
 
 Exact basis values, the via-point lag, the FIR of eq. (3)-(4), the exact
 cyclic interpolation, and the periodic spline as a scipy BSpline.

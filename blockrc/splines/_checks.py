@@ -11,7 +11,7 @@ from ..errors import ParameterError
 
 
 def check_int(value: Any, parameter: str, minimum: int) -> int:
-    """Return ``value`` as an int, or raise a ParameterError naming it.
+    """Return ``value`` as an int, or raise a ParameterError.
 
     Parameters
     ----------
@@ -45,7 +45,7 @@ def check_int(value: Any, parameter: str, minimum: int) -> int:
 
 
 def check_positive(value: Any, parameter: str) -> float:
-    """Return ``value`` as a finite positive float, or raise a ParameterError.
+    """Return ``value`` as a finite positive float.
 
     Parameters
     ----------
@@ -73,7 +73,7 @@ def check_positive(value: Any, parameter: str) -> float:
 
 
 def check_points(values: Any, parameter: str) -> np.ndarray:
-    """Return a cyclic point sequence as a finite float array of ndim 1 or 2.
+    """Return cyclic points as a finite float array (1-D or 2-D).
 
     Parameters
     ----------

@@ -130,7 +130,7 @@ def via_point_lag(degree: int) -> Fraction:
 
 
 def via_point_weights_exact(degree: int) -> tuple[Fraction, ...]:
-    """Exact interpolation weights linking control points to a via-point.
+    """Exact weights linking control points to a via-point.
 
     With the via-point of control point ``p_k`` at the peak of its basis,
     ``q_j = sum_i w_i p_(j - i)`` where ``w_i = B^d(m + i)``,

@@ -41,7 +41,7 @@ from .basis import via_point_weights_exact
 
 
 def _quadratic_coefficients(s_half: float, r: int) -> np.ndarray:
-    """h(-r..r) for ``c = 1`` from the root ``a`` of ``z^2 + s z + 1``."""
+    """h(-r..r) for ``c = 1`` from the root of ``z^2 + s z + 1``."""
     a = -s_half + math.sqrt(s_half * s_half - 1.0)
     gain = (1.0 - a) / (1.0 + a)
     return np.array([gain * a ** abs(i) for i in range(-r, r + 1)])
@@ -77,7 +77,10 @@ def fir_coefficients(degree: int, r: int) -> np.ndarray:
     numpy.ndarray
         Shape ``(2 r + 1,)``; entry ``r + i`` is ``h(i)``, symmetric. For
         ``d = 3``, ``h(i) = (1 - a) / (1 + a) a^|i|``, ``a = -2 + sqrt(3)``
-        (eq. 4). The method for the other degrees is in the module docstring.
+        (eq. 4). The method for the other degrees is in the module docstring;
+        for even ``d`` the weights inverted are the half-knot values (the
+        via-points sit at half-knots, see
+        :func:`~blockrc.splines.basis.via_point_lag`).
 
     Examples
     --------

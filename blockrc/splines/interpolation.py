@@ -1,4 +1,4 @@
-"""Exact cyclic B-spline interpolation and the periodic spline itself.
+"""Exact cyclic B-spline interpolation and the periodic spline.
 
 Index and time conventions (the case file, ``paper-arm.md``)
 -----------------------------------------------------------
@@ -62,7 +62,7 @@ def circulant_column(degree: int, n_points: int) -> np.ndarray:
 
 
 def cyclic_control_points(via_points: np.ndarray, degree: int) -> np.ndarray:
-    """Control points of the periodic spline through cyclic via-points.
+    """Control points of the periodic spline through via-points.
 
     Solves the circulant system of eq. (2) for a closed curve, e.g.
     ``(p_(k-1) + 4 p_k + p_(k+1)) / 6 = q*_k`` for ``d = 3``, indices modulo
@@ -101,7 +101,7 @@ def periodic_bspline(
     knot_span_s: float,
     lag_spans: LagLike | None = None,
 ) -> BSpline:
-    """The periodic spline of given control points, as a scipy BSpline.
+    """The periodic spline of control points, as a scipy BSpline.
 
     Builds ``q(t) = sum_k p_(k mod N) B^d(t / T - k + lag)`` with periodic
     extrapolation (period ``N T``). Its derivatives up to order ``d`` are

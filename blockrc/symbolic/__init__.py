@@ -1,4 +1,4 @@
-"""Symbolic tools for exact feedback linearization (paper Sec. 2.2).
+"""Symbolic tools for exact feedback linearization (Sec. 2.2).
 
 Lie derivatives, (vector) relative degree, the decoupling matrix and the
 linearizing tracking controller of eq. (8)-(9), on CasADi SX and MX.

@@ -77,7 +77,7 @@ def as_expression(value: Any, x: Symbolic, parameter: str) -> Symbolic:
 
 
 def check_point(x0: Any, x: Symbolic) -> np.ndarray:
-    """Return the evaluation point ``x0`` as a float vector matching ``x``.
+    """Return the point ``x0`` as a float vector matching ``x``.
 
     Parameters
     ----------
@@ -133,3 +133,35 @@ def evaluate(expression: Symbolic, x: Symbolic, point: np.ndarray, what: str) ->
             expression=what,
             hint="the expression must depend on x only (no free parameter symbols)",
         ) from exc
+
+
+def check_system(f: Any, g: Any, h: Any, x: Any) -> tuple[Symbolic, Symbolic, Symbolic, Symbolic]:
+    """Check the shapes of a square input-affine system.
+
+    Parameters
+    ----------
+    f, g, h : casadi.SX, casadi.MX or array_like
+        Drift ``n x 1``, input matrix ``n x m``, outputs ``m x 1``.
+    x : casadi.SX or casadi.MX
+        State symbols, ``n x 1``.
+
+    Returns
+    -------
+    tuple
+        ``(f, g, h, x)`` as expressions of the type of ``x``.
+    """
+    x = check_state(x)
+    f, g, h = (as_expression(v, x, name) for v, name in ((f, "f"), (g, "g"), (h, "h")))
+    n = x.numel()
+    if f.shape != (n, 1):
+        raise ParameterError("f must be an n x 1 field", parameter="f", expected=f"{n} x 1", found=f.shape)
+    if g.size1() != n:
+        raise ParameterError("g must have n rows", parameter="g", expected=f"{n} x m", found=g.shape)
+    if not h.is_column() or h.numel() != g.size2():
+        raise ParameterError(
+            "the system must be square: one output per input",
+            parameter="h",
+            expected=f"{g.size2()} outputs (g has {g.size2()} columns)",
+            found=f"h of shape {h.shape}",
+        )
+    return f, g, h, x

@@ -31,8 +31,8 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError, SymbolicError
-from ._expressions import Symbolic, check_point
-from .lie import _check_system, decoupling_matrix, lie_derivative, relative_degree
+from ._expressions import Symbolic, check_point, check_system
+from .lie import decoupling_matrix, lie_derivative, relative_degree
 
 PolesLike = Union[Sequence[complex], Sequence[Sequence[complex]]]
 
@@ -93,7 +93,7 @@ def linearizing_controller(
     x0: Optional[Any] = None,
     name: str = "fl_controller",
 ) -> ca.Function:
-    """The linearizing tracking controller of eq. (8)-(9) as a Function.
+    """The linearizing tracking controller of eq. (8)-(9).
 
     Parameters
     ----------
@@ -118,8 +118,13 @@ def linearizing_controller(
         ``yref_derivs`` of length ``sum_i (r_i + 1)``, for each output in
         turn its reference and derivatives ``y_ref_i, y_ref_i', ...,
         y_ref_i^(r_i)``; output ``u`` (``m``).
+
+    Notes
+    -----
+    The law is valid wherever ``Q(x)`` is nonsingular; it is checked at
+    ``x0`` only (for the arm ``Q = M(q)^-1``, nonsingular everywhere).
     """
-    f, g, h, x = _check_system(f, g, h, x)
+    f, g, h, x = check_system(f, g, h, x)
     n, m = x.numel(), h.numel()
     point = np.zeros(n) if x0 is None else check_point(x0, x)
     degrees = relative_degree(f, g, h, x, point)

@@ -1,4 +1,4 @@
-"""Lie derivatives, relative degree and the decoupling matrix (Sec. 2.2).
+"""Lie derivatives, relative degree, decoupling matrix (Sec. 2.2).
 
 For the input-affine system ``x' = f(x) + g(x) u``, ``y = h(x)`` (eq. 5-6),
 with ``g`` an ``n x m`` matrix whose columns are the fields ``g_j``:
@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError, SymbolicError
-from ._expressions import Symbolic, as_expression, check_point, check_state, evaluate
+from ._expressions import Symbolic, as_expression, check_point, check_state, check_system, evaluate
 
 _NEIGHBOURHOOD_SAMPLES = 5
 
@@ -67,32 +67,13 @@ def lie_derivative(h: Any, f: Any, x: Symbolic, order: int = 1) -> Symbolic:
     return result
 
 
-def _check_system(f: Any, g: Any, h: Any, x: Any) -> tuple[Symbolic, Symbolic, Symbolic, Symbolic]:
-    """Check the shapes of a square input-affine system."""
-    x = check_state(x)
-    f, g, h = (as_expression(v, x, name) for v, name in ((f, "f"), (g, "g"), (h, "h")))
-    n = x.numel()
-    if f.shape != (n, 1):
-        raise ParameterError("f must be an n x 1 field", parameter="f", expected=f"{n} x 1", found=f.shape)
-    if g.size1() != n:
-        raise ParameterError("g must have n rows", parameter="g", expected=f"{n} x m", found=g.shape)
-    if not h.is_column() or h.numel() != g.size2():
-        raise ParameterError(
-            "the system must be square: one output per input",
-            parameter="h",
-            expected=f"{g.size2()} outputs (g has {g.size2()} columns)",
-            found=f"h of shape {h.shape}",
-        )
-    return f, g, h, x
-
-
 def _is_structural_zero(expression: Symbolic) -> bool:
     """True when the expression is zero by construction."""
     return expression.nnz() == 0 or bool(expression.is_zero())
 
 
 def _vanishes_near(row: Symbolic, x: Symbolic, point: np.ndarray, atol: float) -> bool:
-    """True when ``row`` is numerically zero at points around ``point``."""
+    """True when ``row`` is numerically zero around ``point``."""
     generator = np.random.default_rng(0)
     radius = 1e-3 * (1.0 + float(np.max(np.abs(point))))
     for _ in range(_NEIGHBOURHOOD_SAMPLES):
@@ -152,7 +133,7 @@ def decoupling_matrix(
         ``Q(x)``, ``m x m`` (paper, remark after eq. 10); for one output the
         scalar ``L_g L_f^(r - 1) h`` of eq. (8).
     """
-    f, g, h, x = _check_system(f, g, h, x)
+    f, g, h, x = check_system(f, g, h, x)
     n, m = x.numel(), h.numel()
     degrees = _checked_degrees(relative_degrees, m, n) if relative_degrees is not None else None
     rows = []
@@ -284,7 +265,7 @@ def relative_degree(
     an expression that is not, by evaluation at 5 seeded points within
     ``1e-3 (1 + |x0|)`` of ``x0``.
     """
-    f, g, h, x = _check_system(f, g, h, x)
+    f, g, h, x = check_system(f, g, h, x)
     point = check_point(x0, x)
     degrees = tuple(_output_degree(f, g, h[i], x, point, i, atol) for i in range(h.numel()))
     if h.numel() > 1:

@@ -1,4 +1,4 @@
-"""Exact cyclic interpolation, truncated FIR and the periodic spline."""
+"""Exact cyclic interpolation, truncated FIR, periodic spline."""
 
 import numpy as np
 import pytest
@@ -21,7 +21,7 @@ ALPHA = -2.0 + np.sqrt(3.0)
 
 
 def independent_spline(control_points, degree, span_s, lag, t):
-    """Sum of shifted scipy basis elements: sum_k p_(k mod N) B^d(t/T - k + lag)."""
+    """sum_k p_(k mod N) B^d(t/T - k + lag) from scipy basis elements."""
     n_points = control_points.shape[-1]
     element = BSpline.basis_element(np.arange(degree + 2), extrapolate=False)
     u = np.asarray(t) / span_s + lag
@@ -80,7 +80,7 @@ def test_periodic_spline_repeats_every_n_spans_with_its_derivatives(degree):
 
 @pytest.mark.parametrize("degree", range(1, 6))
 def test_each_moving_average_raises_the_degree_by_one(degree):
-    """q_d(t) = (1/T) integral_(t-T)^t q_(d-1): the generator chain M(s)^d."""
+    """q_d(t) = (1/T) integral_(t-T)^t q_(d-1), the chain M(s)^d."""
     p = cyclic_control_points(VIA, 3)
     spline = periodic_bspline(p, degree, SPAN_S, lag_spans=0)
     t = np.linspace(-1.0, 6.0, 9)

@@ -1,4 +1,4 @@
-"""Lie derivatives, relative degree, decoupling matrix, eq. (8)-(9)."""
+"""Lie derivatives, relative degree, decoupling, eq. (8)-(9)."""
 
 import casadi as ca
 import numpy as np
@@ -28,7 +28,7 @@ def pendulum(kind):
 
 
 def chain():
-    """x1' = x2, x2' = x3 + x1^2, x3' = -x1^3 + (2 + cos x1) u, y = x1."""
+    """x' = (x2, x3 + x1^2, -x1^3 + (2 + cos x1) u), y = x1."""
     x = ca.SX.sym("x", 3)
     f = ca.vertcat(x[1], x[2] + x[0] ** 2, -x[0] ** 3)
     g = ca.vertcat(0, 0, 2 + ca.cos(x[0]))
@@ -88,7 +88,7 @@ def test_relative_degree_not_defined_at_x0_names_output_point_and_order():
 def test_output_unreachable_from_the_input_reports_the_max_order_tried():
     x = ca.SX.sym("x", 2)
     with pytest.raises(SymbolicError, match=r"no relative degree(.|\n)*output: 0(.|\n)*max_order_tried: 2"):
-        relative_degree(ca.vertcat(x[1], 0), ca.vertcat(1, 0), x[1] ** 0 * x[1] - x[1] + x[1] * 0, x, [1.0, 2.0])
+        relative_degree(ca.vertcat(x[1], 0), ca.vertcat(1, 0), x[1], x, [1.0, 2.0])
 
 
 def test_second_output_without_relative_degree_is_named():
@@ -116,6 +116,10 @@ def test_decoupling_matrix_is_diagonal_for_two_decoupled_pendulums():
     np.testing.assert_allclose(decoupling_matrix_at(f, g, h, x, np.zeros(4)), np.diag([2.0, 3.0]))
     assert decoupling_matrix(f, g, h, x).shape == (2, 2)
     assert relative_degree(f, g, h, x, np.zeros(4)) == (2, 2)
+    explicit = ca.Function("q", [x], [decoupling_matrix(f, g, h, x, relative_degrees=(2, 2))])
+    np.testing.assert_allclose(np.array(explicit(np.ones(4))), np.diag([2.0, 3.0]))
+    with pytest.raises(ParameterError, match="invalid relative degrees"):
+        decoupling_matrix(f, g, h, x, relative_degrees=(0, 2))
 
 
 @pytest.mark.parametrize(
@@ -150,7 +154,7 @@ def test_tracking_coefficients_are_np_poly_of_the_roots():
 
 
 def test_siso_controller_places_the_chain_output_on_the_chosen_dynamics():
-    """With u from eq. (8)-(9), y''' = L_f^3 h + L_g L_f^2 h u equals v of eq. (9)."""
+    """With eq. (8)-(9), y''' = L_f^3 h + L_g L_f^2 h u equals v."""
     f, g, h, x = chain()
     poles = [-2.0, -3.0, -4.0]
     controller = linearizing_controller(f, g, h, x, poles)
