@@ -44,9 +44,9 @@ from .framework.block import Block, LeafBlock
 from .framework.diagram import Diagram
 from .framework.flat import FlatSystem, classify
 from .framework.ports import PortRef
-from .framework.sample_time import Periodic
+from .framework.sample_time import Periodic, SampleTime
 
-__all__ = ["DrawingError", "DrawingFormatError", "render", "timing_label", "to_graphviz", "FORMATS"]
+__all__ = ["DrawingError", "DrawingFormatError", "FORMATS", "render", "sample_time_label", "timing_label", "to_graphviz"]
 
 #: File suffixes :func:`render` understands, and the Graphviz format of each.
 FORMATS = {".svg": "svg", ".png": "png", ".pdf": "pdf", ".dot": "dot", ".gv": "dot"}
@@ -89,29 +89,35 @@ def _seconds(value: Fraction) -> str:
     return str(value)
 
 
-def timing_label(block: Block) -> str:
-    """A short label of a block's timing: ``"periodic 0.1 s, offset 0.05 s"``, ...
-
-    Parameters
-    ----------
-    block : Block
-        A leaf block (a diagram has no timing of its own: ``"inherited"``).
+def sample_time_label(sample_time: SampleTime) -> str:
+    """A short label of a sample time: ``"periodic 0.1 s"``, ``"continuous"``, ...
 
     Examples
     --------
-    >>> from blockrc import ZeroOrderHold
-    >>> timing_label(ZeroOrderHold("zoh", 0.25, 0.05))
+    >>> from blockrc import Periodic
+    >>> sample_time_label(Periodic(0.25, 0.05))
     'periodic 0.25 s, offset 0.05 s'
     """
-    kind = classify(block)
-    if kind != "periodic":
-        return kind
-    st = block.sample_time  # type: ignore[attr-defined]
-    assert isinstance(st, Periodic)
-    label = f"periodic {_seconds(st.period)} s"
-    if st.offset:
-        label += f", offset {_seconds(st.offset)} s"
+    if not isinstance(sample_time, Periodic):
+        return str(sample_time)
+    label = f"periodic {_seconds(sample_time.period)} s"
+    if sample_time.offset:
+        label += f", offset {_seconds(sample_time.offset)} s"
     return label
+
+
+def timing_label(block: Block) -> str:
+    """The :func:`sample_time_label` of a block (a subsystem: ``"inherited"``).
+
+    Examples
+    --------
+    >>> from blockrc import Integrator
+    >>> timing_label(Integrator("x"))
+    'continuous'
+    """
+    if classify(block) == "periodic":
+        return sample_time_label(block.sample_time)  # type: ignore[attr-defined]
+    return classify(block)
 
 
 def to_graphviz(diagram: Diagram, *, edge_labels: bool = True) -> graphviz.Digraph:

@@ -71,6 +71,10 @@ class HistoryTrack:
     def add_initial(self, a: float, b: float) -> None:
         """Append a piece sampled from the initial history function on [a, b]."""
         times = a + (b - a) * unit_nodes(self.nodes)
+        # sample the ends from inside the piece: a history may jump at its breakpoints
+        inset = 1e-13 * max(1.0, abs(a), abs(b))
+        times[0] += inset
+        times[-1] -= inset
         if self.initial is None:
             values = np.zeros((self.nodes, self.width))
         else:

@@ -1,0 +1,77 @@
+"""Periodic sequence source."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ParameterError
+from ..framework.block import LeafBlock
+from ..framework.sample_time import TimeLike
+
+
+class SequenceSource(LeafBlock):
+    """Discrete source that plays a sequence of vectors, cyclically or once.
+
+    Ports
+    -----
+    y : output, width m (rows of ``values``)
+
+    Equations
+    ---------
+    y_k = values[:, (k + shift) mod N] (cyclic) or values[:, min(k + shift, N - 1)],
+    at t_k = offset + k period; the counter k is the block's discrete state.
+
+    Timing: periodic(period, offset).
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    values : array_like
+        Shape (m, N): N vectors of width m (a 1-D array is one signal, m = 1).
+    period_s, offset_s : float
+        Sample period and offset [s].
+    shift : int
+        The first hit plays column ``shift`` (mod N). Default 0.
+    cyclic : bool
+        Repeat the sequence (default) or hold its last value.
+    """
+
+    def __init__(
+        self, name: str, values: Any, period_s: TimeLike, offset_s: TimeLike = 0, *, shift: int = 0, cyclic: bool = True
+    ) -> None:
+        super().__init__(name)
+        v = np.array(values, dtype=float)
+        if v.ndim == 1:
+            v = v[None, :]
+        if v.ndim != 2 or v.shape[1] == 0:
+            raise ParameterError("values must have shape (width, N)", block=name, parameter="values", found=v.shape)
+        if not np.all(np.isfinite(v)):
+            raise ParameterError("values must be finite", block=name, parameter="values")
+        n = v.shape[1]
+        self.declare_parameter("values", v)
+        self.declare_discrete_state([float(shift % n if cyclic else shift)])
+        self.declare_periodic_update(period_s, offset_s, self._next(n, cyclic))
+        self.declare_output("y", self._play(n), width=v.shape[0], depends_on=())
+
+    @staticmethod
+    def _next(n: int, cyclic: bool) -> Any:
+        def update(t: Any, x: Any, u: Any, p: Any) -> Any:
+            k = x.discrete[0] + 1
+            return ca.if_else(k >= n, k - n, k) if cyclic else ca.fmin(k, n - 1)
+
+        return update
+
+    @staticmethod
+    def _play(n: int) -> Any:
+        def output(t: Any, x: Any, u: Any, p: Any) -> Any:
+            k = x.discrete[0]
+            y = p["values"][:, 0]
+            for j in range(1, n):  # select column k without indexing by a symbol
+                y = ca.if_else(k >= j - 0.5, p["values"][:, j], y)
+            return y
+
+        return output

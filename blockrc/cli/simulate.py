@@ -1,0 +1,229 @@
+"""``blockrc simulate MODEL.py``: run a model file, summarise, write CSV and a plot.
+
+Writes ``results.csv`` (time, the exported outputs, then every block output
+``path.port``) and ``plot.png`` (the selected signals) into ``--out`` (default
+``results/<model stem>/``), and prints a summary: blocks, sample times, engine,
+wall time and the final values of the selected signals (``--signals``, else the
+model's ``SIGNALS``, else its exported outputs, else the first block outputs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import Counter
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+from ..drawing import sample_time_label, timing_label
+from ..errors import DiagramError
+from ..framework.diagram import Diagram
+from ..framework.flat import FlatSystem
+from ..simulation import SimulationOptions, SimulationResult, Simulator
+from .errors import CommandLineError
+from .model_file import ModelFile, load_model, parse_model_options
+
+HELP = "simulate a model file; print a summary, write results.csv and plot.png"
+MODEL_OPTIONS = True
+
+#: Stop time [s] when neither --stop-time nor the model's STOP_TIME is given.
+DEFAULT_STOP_TIME = 10.0
+#: Signals shown when nothing is selected and the diagram exports no output.
+MAX_DEFAULT_SIGNALS = 8
+#: Number of steps of the progress bar.
+PROGRESS_STEPS = 100
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Declare the arguments of ``blockrc simulate``."""
+    parser.add_argument("model", type=Path, help="model file (Python, defines build() returning a Diagram)")
+    parser.add_argument(
+        "--stop-time", type=float, metavar="S",
+        help=f"end time [s] (default: the model's STOP_TIME, else {DEFAULT_STOP_TIME:g})",
+    )
+    parser.add_argument("--out", type=Path, metavar="DIR", help="output folder (default: results/<model stem>/)")
+    parser.add_argument(
+        "--path", choices=("auto", "compiled", "interpreted"), default="auto",
+        help="simulation path: compiled (CasADi + CVODES), interpreted (scipy), or auto (default)",
+    )
+    parser.add_argument("--rtol", type=float, metavar="R", help="relative tolerance (default %(default)s)",
+                        default=SimulationOptions.rtol)
+    parser.add_argument("--atol", type=float, metavar="A", help="absolute tolerance (default %(default)s)",
+                        default=SimulationOptions.atol)
+    parser.add_argument(
+        "--signals", metavar="A,B", type=_comma_list,
+        help="signals to print and plot: exported outputs or 'path.port' (default: the model's SIGNALS, "
+        "else the exported outputs)",
+    )
+    parser.add_argument(
+        "--progress", action=argparse.BooleanOptionalAction, default=None,
+        help="show a progress bar on stderr (default: when stderr is a terminal and the run takes over a second)",
+    )
+    parser.epilog = (
+        "Further --name value arguments after MODEL are passed to the model's build(name=value); "
+        "see docs/cli.md."
+    )
+
+
+@dataclass(frozen=True)
+class Run:
+    """What one ``blockrc simulate`` did (input to :func:`summary`)."""
+
+    model: ModelFile
+    build_options: dict[str, Any]
+    diagram: Diagram
+    options: SimulationOptions
+    result: SimulationResult
+    signals: tuple[str, ...]
+    stop_time: float
+    set_up_s: float
+    wall_s: float
+
+
+def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
+    """Run ``blockrc simulate``; returns the exit code."""
+    model = load_model(args.model)
+    build_options = parse_model_options(model_options, model)
+    diagram = model.build(build_options)
+    stop_time = _stop_time(args.stop_time, model)
+    signals = _selected_signals(args.signals, model, diagram)
+    options = SimulationOptions(path=args.path, rtol=args.rtol, atol=args.atol)
+    show_progress = args.progress if args.progress is not None else sys.stderr.isatty()
+
+    started = time.perf_counter()
+    simulator = Simulator(diagram, options=options)
+    set_up = time.perf_counter() - started
+    result = advance(simulator, stop_time, show_progress)
+    wall = time.perf_counter() - started
+
+    out = args.out if args.out is not None else Path("results") / model.stem
+    csv_path = result.to_csv(out / "results.csv", _csv_columns(diagram.flat))
+    plot_path = out / "plot.png"
+    result.plot(list(signals), path=plot_path)
+
+    print(summary(Run(model, build_options, diagram, options, result, signals, stop_time, set_up, wall)))
+    print(f"wrote     {csv_path}")
+    print(f"wrote     {plot_path}")
+    return 0
+
+
+def advance(simulator: Simulator, stop_time: float, show_progress: bool) -> SimulationResult:
+    """Advance ``simulator`` to ``stop_time``, optionally with a progress bar.
+
+    With a progress bar the run is split at sample instants, which end an
+    integration interval anyway, so the result is the same as in one call.
+    A diagram without periodic blocks runs in one call, without a bar.
+    """
+    start = simulator.time
+    ends = _sample_instants(simulator.flat, start, stop_time, PROGRESS_STEPS) if show_progress else [stop_time]
+    if len(ends) == 1:
+        return simulator.advance_to(stop_time)
+    from tqdm import tqdm
+
+    with tqdm(total=stop_time - start, unit="s", file=sys.stderr, delay=1.0, leave=False,
+              bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s [{elapsed}<{remaining}]") as bar:
+        for end in ends:
+            result = simulator.advance_to(end)
+            bar.update(end - start - bar.n)
+    return result
+
+
+def summary(run: Run) -> str:
+    """The text ``blockrc simulate`` prints after a run."""
+    flat, result = run.diagram.flat, run.result
+    built = ", ".join(f"{k}={v!r}" for k, v in run.build_options.items())
+    lines = [
+        f"model     {run.model.path} (diagram {run.diagram.name!r}" + (f", build({built}))" if built else ")"),
+        f"blocks    {_plural(len(flat.leaves), 'leaf block')} in {_plural(_count_subsystems(run.diagram), 'subsystem')}",
+        f"timing    {_timing_summary(flat)}",
+        f"engine    {result.engine} (rtol {run.options.rtol:g}, atol {run.options.atol:g})",
+        f"run       {result.time[0]:g} .. {run.stop_time:g} s: {len(result.time)} samples, "
+        f"{len(result.events)} sample instants",
+        f"wall time {run.wall_s:.3f} s (set-up {run.set_up_s:.3f} s, run {run.wall_s - run.set_up_s:.3f} s)",
+    ]
+    if run.signals:
+        lines.append(f"final values at t = {result.time[-1]:g} s:")
+        width = max(len(s) for s in run.signals)
+        for name in run.signals:
+            lines.append(f"  {name:<{width}}  {_format_value(result[name][-1])}")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------- helpers
+def _comma_list(text: str) -> list[str]:
+    return [s.strip() for s in text.split(",") if s.strip()]
+
+
+def _stop_time(given: Optional[float], model: ModelFile) -> float:
+    stop = given if given is not None else (model.stop_time if model.stop_time is not None else DEFAULT_STOP_TIME)
+    if not stop > 0 or stop == float("inf"):
+        raise CommandLineError("stop time must be a positive number of seconds", option="--stop-time", found=stop)
+    return float(stop)
+
+
+def _selected_signals(given: Optional[list[str]], model: ModelFile, diagram: Diagram) -> tuple[str, ...]:
+    flat = diagram.flat
+    names = list(given) if given else list(model.signals)
+    if not names:
+        names = list(flat.outputs) or [s.name for s in flat.signals if s.leaf >= 0][:MAX_DEFAULT_SIGNALS]
+    for name in names:
+        try:
+            flat.signal(name)
+        except DiagramError as exc:
+            block_outputs = [s.name for s in flat.signals if s.leaf >= 0]
+            raise CommandLineError(
+                "unknown signal",
+                signal=name,
+                model=str(model.path),
+                expected="an exported output or a block output 'path.port'",
+                outputs=", ".join(flat.outputs) or "none",
+                block_outputs=", ".join(block_outputs[:12]) + (" ..." if len(block_outputs) > 12 else ""),
+            ) from exc
+    return tuple(names)
+
+
+def _csv_columns(flat: FlatSystem) -> list[str]:
+    return list(flat.outputs) + [s.name for s in flat.signals]
+
+
+def _plural(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
+def _count_subsystems(diagram: Diagram) -> int:
+    return sum(1 + _count_subsystems(b) for b in diagram.blocks if isinstance(b, Diagram))
+
+
+def _timing_summary(flat: FlatSystem) -> str:
+    counts: Counter[str] = Counter()
+    for leaf in flat.leaves:
+        counts[timing_label(leaf.block)] += 1
+    order = ["continuous"] + [sample_time_label(r) for r in flat.rates] + ["inherited", "constant"]
+    return "; ".join(f"{counts[label]} {label}" for label in order if counts[label])
+
+
+def _sample_instants(flat: FlatSystem, start: float, stop: float, steps: int) -> list[float]:
+    """About ``steps`` sample instants spread over (start, stop), then ``stop``."""
+    if not flat.rates or not stop > start:
+        return [stop]
+    clock = flat.clock
+    ends: list[float] = []
+    for k in range(1, steps):
+        target = Fraction(repr(start + (stop - start) * k / steps))
+        tick = clock.ticks_at_or_after(target)
+        t = clock.to_time(min(clock.next_hit(r, tick) for r in range(len(flat.rates))))
+        if start < t < stop and (not ends or t > ends[-1]):
+            ends.append(t)
+    return ends + [stop]
+
+
+def _format_value(value: np.ndarray) -> str:
+    v = np.asarray(value, dtype=float).reshape(-1)
+    if v.size == 1:
+        return f"{v[0]:.6g}"
+    return "[" + ", ".join(f"{x:.6g}" for x in v) + "]"

@@ -1,0 +1,50 @@
+"""Running the paper's cases: one run, the table of cases, the Fig. 9 sweep."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any, Optional
+
+from ..simulation import SimulationOptions, SimulationResult, simulate
+from .case import PaperCase
+from .loops import pid_scheme, rc_scheme
+from .metrics import CaseMetrics, measure
+
+
+@dataclass(frozen=True)
+class CaseRun:
+    """One run: scheme, uncertainty level, seed, knot span, and its metrics."""
+
+    scheme: str
+    gamma: float
+    seed: int
+    T: float
+    metrics: CaseMetrics
+
+    def to_dict(self) -> dict[str, Any]:
+        m = asdict(self.metrics)
+        m["via_error_per_cycle"] = list(m["via_error_per_cycle"])
+        return {"scheme": self.scheme, "gamma": self.gamma, "seed": self.seed, "T": self.T, **m}
+
+
+def build_scheme(case: PaperCase, scheme: str, gamma: float, seed: int, **kwargs: Any) -> Any:
+    """The diagram of ``scheme`` ("pid" or "rc") with the controller's model drawn for (gamma, seed)."""
+    model = case.plant.with_uncertainty(gamma, seed)
+    if scheme == "pid":
+        return pid_scheme(case, model, **kwargs)
+    if scheme == "rc":
+        return rc_scheme(case, model, **kwargs)
+    from ..errors import ParameterError
+
+    raise ParameterError("unknown scheme", parameter="scheme", expected="'pid' or 'rc'", found=repr(scheme))
+
+
+def run_case(
+    case: PaperCase, scheme: str, gamma: float, seed: int, options: Optional[SimulationOptions] = None,
+    keep_result: bool = False, **kwargs: Any,
+) -> tuple[CaseRun, Optional[SimulationResult]]:
+    """Simulate one case for ``case.cycles`` cycles and measure it."""
+    diagram = build_scheme(case, scheme, gamma, seed, **kwargs)
+    result = simulate(diagram, case.cycles * case.period_s, options=options or SimulationOptions())
+    run = CaseRun(scheme, gamma, seed, case.knot_span_s, measure(result, case))
+    return run, (result if keep_result else None)
