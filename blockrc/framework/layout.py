@@ -41,19 +41,24 @@ class Layout:
         self.flat = flat
         self.nodes = nodes
         self.xc: list[slice] = []
+        self.xd: list[slice] = []
         self.params: list[slice] = []
         self.param_shapes: list[dict[str, tuple[int, ...]]] = []
-        nx_ = npar = 0
+        nx_ = nxd = npar = 0
         for leaf in flat.leaves:
             n = leaf.block.initial_continuous_state.size
             self.xc.append(slice(nx_, nx_ + n))
             nx_ += n
+            n = leaf.block.initial_discrete_state.size
+            self.xd.append(slice(nxd, nxd + n))
+            nxd += n
             shapes = {k: v.shape for k, v in leaf.block.parameters.items()}
             self.param_shapes.append(shapes)
             size = sum(int(np.prod(s)) if s else 1 for s in shapes.values())
             self.params.append(slice(npar, npar + size))
             npar += size
         self.nx = nx_
+        self.n_xd = nxd
         self.n_params = npar
         self.signal: list[slice] = []
         off = 0

@@ -84,13 +84,16 @@ class Simulator:
                 )
             key = ("compiled", options.nodes, options.rtol, options.atol, options.method, options.max_steps, options.jit)
 
-            def make() -> CompiledEngine:
-                fused = _cached(diagram, ("fused", options.nodes), lambda: FusedSystem(flat, lay))
-                return CompiledEngine(fused, lay, options)
-
-            self.engine: Union[CompiledEngine, InterpretedEngine] = _cached(diagram, key, make)
+            self.fused: Optional[FusedSystem] = _cached(diagram, ("fused", options.nodes), lambda: FusedSystem(flat, lay))
+            fused = self.fused
+            self.engine: Union[CompiledEngine, InterpretedEngine] = _cached(
+                diagram, key, lambda: CompiledEngine(fused, lay, options)
+            )
         else:
+            self.fused = None
             self.engine = InterpretedEngine(self.numeric, lay, options)
+        # events are fused when every periodic block is symbolic too (else block by block in Python)
+        self._fused_events = self.fused is not None and all(leaf.block.symbolic for leaf in flat.leaves)
         self.result = SimulationResult(flat, lay)
         self.result.engine = self.engine.name
         self._initialized = False
@@ -118,7 +121,7 @@ class Simulator:
         ctx, lay, flat = self.context, self.layout, self.flat
         self._t = float(ctx.time)
         self._xc = np.concatenate([np.asarray(x, float) for x in ctx._xc]) if ctx._xc else np.zeros(0)
-        self._xd = [np.asarray(x, float).copy() for x in ctx._xd]
+        self._xdv = np.concatenate([np.asarray(x, float).reshape(-1) for x in ctx._xd]) if ctx._xd else np.zeros(0)
         self._p = np.concatenate([lay.pack_params(i, ctx._params[i]) for i in range(len(flat.leaves))]) if flat.leaves else np.zeros(0)
         self._ext = np.zeros(lay.n_external)
         for name, sl in lay.external.items():
@@ -157,7 +160,9 @@ class Simulator:
                 np.zeros(leaf.input_widths[d.port_index]) for d in leaf.block.delayed_inputs
             ]
             for j, sid in enumerate(leaf.output_signals):
-                self._held[lay.held[sid]] = num.output(j, self._t, np.zeros(0), self._xd[leaf.index], u, self._p[lay.params[leaf.index]])
+                self._held[lay.held[sid]] = num.output(
+                    j, self._t, np.zeros(0), self._xdv[lay.xd[leaf.index]], u, self._p[lay.params[leaf.index]]
+                )
 
     def _add_break(self, t: float) -> None:
         bisect.insort(self._breaks, t)
@@ -193,23 +198,44 @@ class Simulator:
             hist[slot.history] = track.parameter_vector(0.5 * (ta + tb) - slot.spec.delay_s)
         return hist
 
+    def _xd_list(self) -> list[np.ndarray]:
+        return [self._xdv[sl] for sl in self.layout.xd]
+
     def _events(self, tick: int) -> np.ndarray:
-        flat, lay, clock = self.flat, self.layout, self.flat.clock
+        flat, clock = self.flat, self.flat.clock
         t = clock.to_time(tick)
-        hitting = {r for r in range(len(flat.rates)) if clock.hits(r, tick)}
+        hitting = frozenset(r for r in range(len(flat.rates)) if clock.hits(r, tick))
         hist = self._history_vector(t, t)
-        sig = self.numeric.signals(t, self._xc, self._xd, self._held, hist, self._p, self._ext, hitting)
+        sig = None
+        if self._fused_events:
+            assert self.fused is not None
+            out = self.fused.event_fn(hitting)(t, self._xc, self._xdv, self._held, hist, self._p, self._ext)
+            sig, xd, held = (np.asarray(v).reshape(-1) for v in out)
+            if np.all(np.isfinite(sig)) and np.all(np.isfinite(xd)):
+                self._xdv, self._held = xd, held
+            else:
+                sig = None  # evaluate block by block: names the block that produced NaN
+        if sig is None:
+            sig = self._events_numeric(t, hitting, hist)
+        self.result.events.append(t)
+        self._next_tick = min(clock.next_hit(r, tick + 1) for r in range(len(flat.rates)))
+        return sig
+
+    def _events_numeric(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
+        flat, lay = self.flat, self.layout
+        xd = self._xd_list()
+        sig = self.numeric.signals(t, self._xc, xd, self._held, hist, self._p, self._ext, set(hitting))
         new_xd = {}
         for leaf in flat.leaves:
             if leaf.rate in hitting and leaf.block.update_callback is not None:
                 u = self.numeric.leaf_inputs(leaf.index, t, sig, hist)
                 new_xd[leaf.index] = self.numeric.leaves[leaf.index].update(
-                    t, np.zeros(0), self._xd[leaf.index], u, self._p[lay.params[leaf.index]]
+                    t, np.zeros(0), xd[leaf.index], u, self._p[lay.params[leaf.index]]
                 )
+        xdv = self._xdv.copy()
         for i, x in new_xd.items():
-            self._xd[i] = x
-        self.result.events.append(t)
-        self._next_tick = min(clock.next_hit(r, tick + 1) for r in range(len(flat.rates)))
+            xdv[lay.xd[i]] = x
+        self._xdv = xdv
         return sig
 
     def _interval(self, ta: float, tb: float) -> None:
@@ -239,7 +265,7 @@ class Simulator:
         """Re-run the interval block by block to name the block that produced NaN."""
         probe = InterpretedEngine(self.numeric, self.layout, self.options.with_(rtol=1e-6, atol=1e-8, method="RK45"))
         try:
-            probe.integrate(ta, tb, self._xc, self._held, hist, self._p, self._ext, self._xd)
+            probe.integrate(ta, tb, self._xc, self._held, hist, self._p, self._ext, self._xd_list())
         except NonFiniteValueError:
             raise
         except (SimulationError, ValueError, ArithmeticError):
