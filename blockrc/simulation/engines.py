@@ -20,6 +20,7 @@ from scipy.integrate import solve_ivp
 
 from ..errors import SolverError
 from ..framework.layout import Layout
+from .codegen import compile_functions
 from .evaluation import FusedSystem, NumericSystem
 from .history import unit_nodes
 from .options import SimulationOptions
@@ -35,38 +36,44 @@ class CompiledEngine:
     def __init__(self, fused: FusedSystem, layout: Layout, options: SimulationOptions) -> None:
         self.layout = layout
         self.options = options
+        self.fused = fused
         k = options.nodes
         self.nodes = unit_nodes(k)
-        jit = {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"], "verbose": False}} if options.jit else {}
-        self.signals_map = fused.signals_fn.map(k)
-        if options.jit:
-            self.signals_map = self._jitted(self.signals_map, "blockrc_signals_map")
+        self._events: dict[frozenset[int], ca.Function] = {}
+        self._stem = "blockrc_" + "".join(c if c.isalnum() else "_" for c in fused.flat.diagram.name)[:40]
+        signals_map = fused.signals_fn.map(k)
         self.integrator = None
+        method = (options.method or "bdf").lower()
+        if method not in ("bdf", "adams"):
+            raise SolverError("unknown compiled integration method", expected="'bdf' or 'adams'", found=method)
+        rest = ca.vertcat(fused.held, fused.hist, fused.p, fused.ext)
+        tau, ta, h = ca.SX.sym("tau"), ca.SX.sym("ta"), ca.SX.sym("h")
+        par = ca.vertcat(ta, h, rest)
+        xdot = fused.ode_fn(ta + h * tau, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
+        rhs = ca.Function("blockrc_rhs", [tau, fused.xc, par], [h * xdot], ["t", "x", "p"], ["ode"])
+        if options.jit:
+            rhs, _, signals_map = compile_functions([rhs, rhs.jacobian(), signals_map], self._stem)
+        self.signals_map = signals_map
         if layout.nx:
-            tau = ca.SX.sym("tau")
-            ta = ca.SX.sym("ta")
-            h = ca.SX.sym("h")
-            rest = ca.vertcat(fused.held, fused.hist, fused.p, fused.ext)
-            xdot = fused.ode_fn(ta + h * tau, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
-            method = (options.method or "bdf").lower()
-            if method not in ("bdf", "adams"):
-                raise SolverError("unknown compiled integration method", expected="'bdf' or 'adams'", found=method)
             opts: dict[str, Any] = {
                 "reltol": options.rtol,
                 "abstol": options.atol,
                 "max_num_steps": options.max_steps,
                 "linear_multistep_method": method,
                 "nonlinear_solver_iteration": "newton" if method == "bdf" else "functional",
-                **jit,
             }
-            dae = {"x": fused.xc, "p": ca.vertcat(ta, h, rest), "ode": h * xdot, "t": tau}
+            x, p, t = ca.MX.sym("x", layout.nx), ca.MX.sym("p", par.shape[0]), ca.MX.sym("t")
+            dae = {"x": x, "p": p, "t": t, "ode": rhs(t, x, p)}
             self.integrator = ca.integrator("blockrc_interval", "cvodes", dae, 0.0, self.nodes[1:], opts)
 
-    @staticmethod
-    def _jitted(fn: ca.Function, name: str) -> ca.Function:
-        """The same function, compiled to C with gcc (CasADi's JIT through the shell)."""
-        ins = fn.mx_in()
-        return ca.Function(name, ins, fn.call(ins), {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O2"]}})
+    def event_function(self, hitting: frozenset[int]) -> ca.Function:
+        """:meth:`FusedSystem.event_fn`, compiled to C when ``jit`` is on."""
+        if hitting not in self._events:
+            fn = self.fused.event_fn(hitting)
+            if self.options.jit:
+                (fn,) = compile_functions([fn], f"{self._stem}_event")
+            self._events[hitting] = fn
+        return self._events[hitting]
 
     def integrate(
         self, ta: float, tb: float, xc0: np.ndarray, held: np.ndarray, hist: np.ndarray, p: np.ndarray, ext: np.ndarray

@@ -208,8 +208,8 @@ class Simulator:
         hist = self._history_vector(t, t)
         sig = None
         if self._fused_events:
-            assert self.fused is not None
-            out = self.fused.event_fn(hitting)(t, self._xc, self._xdv, self._held, hist, self._p, self._ext)
+            assert isinstance(self.engine, CompiledEngine)
+            out = self.engine.event_function(hitting)(t, self._xc, self._xdv, self._held, hist, self._p, self._ext)
             sig, xd, held = (np.asarray(v).reshape(-1) for v in out)
             if np.all(np.isfinite(sig)) and np.all(np.isfinite(xd)):
                 self._xdv, self._held = xd, held
