@@ -20,12 +20,12 @@ from .framework import (
 )
 from .blocks import *  # noqa: F401,F403 - the block library is part of the top-level API
 from .blocks import __all__ as _blocks_all
-from .simulation import SimulationOptions, SimulationResult, Simulator, simulate
+from .simulation import SimulationOptions, SimulationResult, Simulator, simulate, simulate_batch
 
 __version__ = "0.1.0"
 
 __all__ = [
     "BlockrcError", "BlockState", "ConstantSampleTime", "Context", "Continuous", "Diagram", "DiagramBuilder",
     "Inherited", "LeafBlock", "Periodic", "SameAs", "SimulationOptions", "SimulationResult", "Simulator",
-    "simulate", *_blocks_all,
+    "simulate", "simulate_batch", *_blocks_all,
 ]

@@ -40,6 +40,7 @@ class CompiledEngine:
         k = options.nodes
         self.nodes = unit_nodes(k)
         self._events: dict[frozenset[int], ca.Function] = {}
+        self._maps: dict[int, ca.Function] = {}
         self._stem = "blockrc_" + "".join(c if c.isalnum() else "_" for c in fused.flat.diagram.name)[:40]
         signals_map = fused.signals_fn.map(k)
         self.integrator = None
@@ -65,6 +66,39 @@ class CompiledEngine:
             x, p, t = ca.MX.sym("x", layout.nx), ca.MX.sym("p", par.shape[0]), ca.MX.sym("t")
             dae = {"x": x, "p": p, "t": t, "ode": rhs(t, x, p)}
             self.integrator = ca.integrator("blockrc_interval", "cvodes", dae, 0.0, self.nodes[1:], opts)
+
+    def integrate_batch(
+        self, ta: float, tb: float, xc0: np.ndarray, held: np.ndarray, hist: np.ndarray, p: np.ndarray, ext: np.ndarray
+    ) -> list[Interval]:
+        """:meth:`integrate` for ``n`` runs at once: arguments stacked as columns.
+
+        One call of the integrator mapped over the runs; each run is integrated
+        exactly as alone (same steps, same numbers).
+        """
+        n = xc0.shape[1]
+        times = ta + (tb - ta) * self.nodes
+        times[-1] = tb
+        if self.integrator is not None and tb > ta:
+            if n not in self._maps:
+                self._maps[n] = self.integrator.map(n)
+            par = np.vstack((np.tile([[ta], [tb - ta]], (1, n)), held, hist, p, ext))
+            try:
+                xf = np.asarray(self._maps[n](x0=xc0, p=par)["xf"])
+            except RuntimeError as exc:
+                raise SolverError(
+                    "the integrator (CVODES) failed to advance in a batch",
+                    time=f"in [{ta!r}, {tb!r}] s", found=str(exc).splitlines()[-1][:200],
+                    hint="run the cells one by one to find the failing one",
+                ) from exc
+            k = len(self.nodes) - 1
+            states = [np.column_stack([xc0[:, i], xf[:, i * k : (i + 1) * k]]).T for i in range(n)]
+        else:
+            states = [np.tile(xc0[:, i], (len(times), 1)) for i in range(n)]
+        out = []
+        for i, xs in enumerate(states):
+            sig = np.asarray(self.signals_map(times[None, :], xs.T, held[:, i], hist[:, i], p[:, i], ext[:, i])).T
+            out.append((times.copy(), xs, sig))
+        return out
 
     def event_function(self, hitting: frozenset[int]) -> ca.Function:
         """:meth:`FusedSystem.event_fn`, compiled to C when ``jit`` is on."""

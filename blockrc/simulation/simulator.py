@@ -169,28 +169,32 @@ class Simulator:
 
     # ------------------------------------------------------------ main loop
     def _run(self, stop: float) -> None:
+        while (span := self._next_interval(stop)) is not None:
+            self._interval(*span)
+
+    def _next_interval(self, stop: float) -> Optional[tuple[float, float]]:
+        """Process the events due now; the next interval to integrate, or None at ``stop``."""
         clock = self.flat.clock
-        while True:
-            t = self._t
-            event_signals = None
-            if self._next_tick is not None and clock.to_time(self._next_tick) <= t:
-                event_signals = self._events(self._next_tick)
-            if t >= stop:
-                if event_signals is not None:  # record the values just after the final event
-                    self.result.append(np.array([t]), self._xc[None, :].copy(), event_signals[None, :])
-                    self._final_point = True
-                return
-            tb = stop
-            if self._next_tick is not None:
-                tb = min(tb, clock.to_time(self._next_tick))
-            tol = 1e-12 * max(1.0, abs(t))
-            while self._breaks and self._breaks[0] <= t + tol:
-                self._breaks.pop(0)
-            if self._breaks and self._breaks[0] < tb - tol:
-                tb = self._breaks[0]
-            if tb - t > self._max_interval * (1 + 1e-12):
-                tb = t + self._max_interval
-            self._interval(t, tb)
+        t = self._t
+        event_signals = None
+        if self._next_tick is not None and clock.to_time(self._next_tick) <= t:
+            event_signals = self._events(self._next_tick)
+        if t >= stop:
+            if event_signals is not None:  # record the values just after the final event
+                self.result.append(np.array([t]), self._xc[None, :].copy(), event_signals[None, :])
+                self._final_point = True
+            return None
+        tb = stop
+        if self._next_tick is not None:
+            tb = min(tb, clock.to_time(self._next_tick))
+        tol = 1e-12 * max(1.0, abs(t))
+        while self._breaks and self._breaks[0] <= t + tol:
+            self._breaks.pop(0)
+        if self._breaks and self._breaks[0] < tb - tol:
+            tb = self._breaks[0]
+        if tb - t > self._max_interval * (1 + 1e-12):
+            tb = t + self._max_interval
+        return t, tb
 
     def _history_vector(self, ta: float, tb: float) -> np.ndarray:
         hist = np.zeros(self.layout.n_history)
@@ -239,13 +243,17 @@ class Simulator:
         return sig
 
     def _interval(self, ta: float, tb: float) -> None:
-        lay = self.layout
         hist = self._history_vector(ta, tb)
         try:
             times, xs, sig = self.engine.integrate(ta, tb, self._xc, self._held, hist, self._p, self._ext)
         except SolverError:
             self._diagnose(ta, tb, hist)
             raise
+        self._accept(ta, tb, hist, times, xs, sig)
+
+    def _accept(self, ta: float, tb: float, hist: np.ndarray, times: np.ndarray, xs: np.ndarray, sig: np.ndarray) -> None:
+        """Record an integrated interval and move the run to its end."""
+        lay = self.layout
         if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(xs))):
             self._diagnose(ta, tb, hist)
             raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
