@@ -58,6 +58,12 @@ def as_array(value: Any, width: int, leaf: Leaf, what: str) -> np.ndarray:
     return arr
 
 
+def _locate(exc: BlockrcError, leaf: Leaf) -> None:
+    """Name the leaf by its full path in an error raised inside its callback."""
+    if exc.context.get("block") in (None, leaf.block.name):
+        exc.context = {"block": leaf.path, **{k: v for k, v in exc.context.items() if k != "block"}}
+
+
 class LeafSymbols:
     """CasADi symbols standing for one leaf's arguments."""
 
@@ -80,7 +86,8 @@ def call_symbolic(
     params = layout.unpack_params(leaf.index, p)
     try:
         value = callback(t, BlockState(xc, xd), tuple(u), params)
-    except BlockrcError:
+    except BlockrcError as exc:
+        _locate(exc, leaf)
         raise
     except Exception as exc:  # noqa: BLE001 - any failure in user code is reported with its block
         raise SymbolicError(
@@ -147,7 +154,8 @@ class NumericLeaf:
                 try:
                     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
                         value = cb(t, BlockState(xc, xd), tuple(u), params)
-                except BlockrcError:
+                except BlockrcError as exc:
+                    _locate(exc, leaf)
                     raise
                 except Exception as exc:  # noqa: BLE001
                     raise BlockDefinitionError(

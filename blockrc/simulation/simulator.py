@@ -129,7 +129,11 @@ class Simulator:
         self._held = np.zeros(lay.n_held)
         self._init_held()
         clock = flat.clock
-        self._next_tick = clock.ticks_at_or_after(to_fraction(self._t)) if flat.rates else None
+        if flat.rates:  # the first instant at or after the start where some rate hits
+            start = clock.ticks_at_or_after(to_fraction(self._t))
+            self._next_tick: Optional[int] = min(clock.next_hit(r, start) for r in range(len(flat.rates)))
+        else:
+            self._next_tick = None
         delays = [slot.spec.delay_s for slot in lay.delays]
         self._max_interval = self.options.max_interval_s or min(delays + [1.0])
         self._tracks = [HistoryTrack(slot.width, lay.nodes, slot.spec.initial_history) for slot in lay.delays]
