@@ -119,6 +119,7 @@ class LeafBlock(Block):
         self.symbolic = symbolic
         self._inputs: list[InputPort] = []
         self._outputs: list[OutputPort] = []
+        self._port_views: dict[str, tuple[Any, ...]] = {}  # tuples of the port lists, rebuilt on declare
         self._delayed: list[DelayedInput] = []
         self._parameters: dict[str, np.ndarray] = {}
         self._xc0 = np.zeros(0)
@@ -137,6 +138,7 @@ class LeafBlock(Block):
             width = self._check_width(width, name)
         port = InputPort(name, len(self._inputs), width)
         self._inputs.append(port)
+        self._port_views.clear()
         return port
 
     def declare_output(
@@ -170,6 +172,7 @@ class LeafBlock(Block):
             deps = tuple(self._input_index(n) for n in depends_on)
         port = OutputPort(name, len(self._outputs), width, callback, deps)
         self._outputs.append(port)
+        self._port_views.clear()
         return port
 
     def declare_delayed_input(
@@ -237,19 +240,25 @@ class LeafBlock(Block):
     # ----------------------------------------------------------- queries
     @property
     def input_names(self) -> tuple[str, ...]:
-        return tuple(p.name for p in self._inputs)
+        return self._view("input_names", lambda: tuple(p.name for p in self._inputs))
 
     @property
     def output_names(self) -> tuple[str, ...]:
-        return tuple(p.name for p in self._outputs)
+        return self._view("output_names", lambda: tuple(p.name for p in self._outputs))
 
     @property
     def inputs(self) -> tuple[InputPort, ...]:
-        return tuple(self._inputs)
+        return self._view("inputs", lambda: tuple(self._inputs))
 
     @property
     def outputs(self) -> tuple[OutputPort, ...]:
-        return tuple(self._outputs)
+        return self._view("outputs", lambda: tuple(self._outputs))
+
+    def _view(self, key: str, make: Any) -> tuple[Any, ...]:
+        view = self._port_views.get(key)
+        if view is None:
+            view = self._port_views[key] = make()
+        return view
 
     @property
     def delayed_inputs(self) -> tuple[DelayedInput, ...]:

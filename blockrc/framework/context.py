@@ -8,7 +8,6 @@ interleaved or in parallel.
 
 from __future__ import annotations
 
-import copy
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -88,8 +87,15 @@ class Context:
         return self._fixed[name]
 
     def copy(self) -> "Context":
-        """An independent copy."""
-        return copy.deepcopy(self)
+        """An independent copy (arrays copied; the diagram is shared, it is immutable)."""
+        new = Context.__new__(Context)
+        new.diagram = self.diagram
+        new.time = self.time
+        new._xc = [np.array(x, dtype=float) for x in self._xc]
+        new._xd = [np.array(x, dtype=float) for x in self._xd]
+        new._params = [{k: np.array(v, dtype=float) for k, v in params.items()} for params in self._params]
+        new._fixed = {k: np.array(v, dtype=float) for k, v in self._fixed.items()}
+        return new
 
     # ------------------------------------------------------------ helpers
     def _leaf(self, path: str) -> int:

@@ -143,6 +143,8 @@ class DiagramBuilder:
         self.name = check_name(name, "diagram")
         self._blocks: dict[str, Block] = {}
         self._connections: list[Connection] = []
+        self._source_of: dict[PortRef, Connection] = {}  # destination -> its connection
+        self._exported_destinations: set[PortRef] = set()
         self._exported_inputs: dict[str, list[PortRef]] = {}
         self._exported_outputs: dict[str, PortRef] = {}
         self._built = False
@@ -169,33 +171,33 @@ class DiagramBuilder:
         self._check_open()
         src = self._resolve(source, "out")
         dst = self._resolve(destination, "in")
-        for c in self._connections:
-            if c.destination == dst:
-                raise FanInError(
-                    "input port already has a source (fan-in is not allowed; use a Sum block)",
-                    block=f"{self.name}/{dst.block.name}",
-                    port=dst.name,
-                    expected="one source",
-                    found=f"{c.source} and {src}",
-                )
-        if any(dst in refs for refs in self._exported_inputs.values()):
+        c = self._source_of.get(dst)
+        if c is not None:
+            raise FanInError(
+                "input port already has a source (fan-in is not allowed; use a Sum block)",
+                block=f"{self.name}/{dst.block.name}",
+                port=dst.name,
+                expected="one source",
+                found=f"{c.source} and {src}",
+            )
+        if dst in self._exported_destinations:
             raise FanInError(
                 "input port is already fed by an exported input",
                 block=f"{self.name}/{dst.block.name}",
                 port=dst.name,
             )
         self._connections.append(Connection(src, dst))
+        self._source_of[dst] = self._connections[-1]
 
     def export_input(self, destination: PortLike, name: Optional[str] = None) -> str:
         """Make an inner input port an input of the diagram (several may share a name)."""
         self._check_open()
         dst = self._resolve(destination, "in")
         name = check_name(name or dst.name, "port")
-        if any(c.destination == dst for c in self._connections) or any(
-            dst in refs for refs in self._exported_inputs.values()
-        ):
+        if dst in self._source_of or dst in self._exported_destinations:
             raise FanInError("input port already has a source", block=f"{self.name}/{dst.block.name}", port=dst.name)
         self._exported_inputs.setdefault(name, []).append(dst)
+        self._exported_destinations.add(dst)
         return name
 
     def export_output(self, source: PortLike, name: Optional[str] = None) -> str:

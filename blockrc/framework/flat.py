@@ -196,35 +196,47 @@ class FlatSystem:
                     "exported input feeds ports of different widths", block=self.diagram.name, port=name, found=sorted(known)
                 )
             ext_w[name] = known.pop() if known else None
-        changed = True
-        while changed:
-            changed = False
-            for leaf in self.leaves:
-                for p in leaf.block.outputs:
-                    key = (leaf.index, p.index)
-                    if out_w[key] is None and isinstance(p.width, SameAs):
-                        w = in_w[(leaf.index, leaf.block.input_names.index(p.width.input_name))]
-                        if w is not None:
-                            out_w[key] = w
-                            changed = True
-            for dst, src in src_of.items():
-                w_src = ext_w[src] if isinstance(src, str) else out_w[src]
+        # propagate known widths along wires and SameAs outputs (a worklist: linear in the size)
+        consumers: dict[Union[LeafPort, str], list[LeafPort]] = {}
+        for dst, src in src_of.items():
+            consumers.setdefault(src, []).append(dst)
+        same_as: dict[LeafPort, list[LeafPort]] = {}
+        for leaf in self.leaves:
+            names = leaf.block.input_names
+            for p in leaf.block.outputs:
+                if isinstance(p.width, SameAs):
+                    same_as.setdefault((leaf.index, names.index(p.width.input_name)), []).append((leaf.index, p.index))
+        queue: list[Union[LeafPort, str, tuple[str, LeafPort]]] = [k for k, w in out_w.items() if w is not None]
+        queue += [n for n, w in ext_w.items() if w is not None]
+        queue += [("in", k) for k, w in in_w.items() if w is not None]
+        while queue:
+            item = queue.pop()
+            if isinstance(item, tuple) and item and item[0] == "in":
+                dst = item[1]
+                for out in same_as.get(dst, ()):
+                    if out_w[out] is None:
+                        out_w[out] = in_w[dst]
+                        queue.append(out)
+                src = src_of.get(dst)
+                if isinstance(src, str) and ext_w[src] is None:
+                    ext_w[src] = in_w[dst]
+                    queue.append(src)
+                continue
+            w_src = ext_w[item] if isinstance(item, str) else out_w[item]
+            for dst in consumers.get(item, ()):
                 w_dst = in_w[dst]
-                if w_src is not None and w_dst is None:
+                if w_dst is None:
                     in_w[dst] = w_src
-                    changed = True
-                elif w_src is not None and w_dst is not None and w_src != w_dst:
+                    queue.append(("in", dst))
+                elif w_dst != w_src:
                     leaf = self.leaves[dst[0]]
                     raise ShapeMismatchError(
                         "signal width does not match the input port",
                         block=leaf.path,
                         port=leaf.block.inputs[dst[1]].name,
                         expected=f"width {w_dst}",
-                        found=f"width {w_src} from {self._describe_source(src)}",
+                        found=f"width {w_src} from {self._describe_source(item)}",
                     )
-                elif w_src is None and w_dst is not None and isinstance(src, str):
-                    ext_w[src] = w_dst
-                    changed = True
         for leaf in self.leaves:
             for p in leaf.block.inputs:
                 w = in_w[(leaf.index, p.index)]

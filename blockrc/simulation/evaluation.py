@@ -20,13 +20,30 @@ from .block_functions import NumericLeaf, call_symbolic
 from .history import delayed_value_numeric, delayed_value_symbolic
 
 
+class _LazyLeaves:
+    """Per-leaf numeric functions, built on first use (fused runs need few of them)."""
+
+    def __init__(self, flat: FlatSystem, layout: Layout) -> None:
+        self._flat, self._layout = flat, layout
+        self._built: dict[int, NumericLeaf] = {}
+
+    def __len__(self) -> int:
+        return len(self._flat.leaves)
+
+    def __getitem__(self, index: int) -> NumericLeaf:
+        leaf = self._built.get(index)
+        if leaf is None:
+            leaf = self._built[index] = NumericLeaf(self._flat.leaves[index], self._layout)
+        return leaf
+
+
 class NumericSystem:
     """Block-by-block numeric evaluation (interpreted path, and events on both paths)."""
 
     def __init__(self, flat: FlatSystem, layout: Layout) -> None:
         self.flat = flat
         self.layout = layout
-        self.leaves = [NumericLeaf(leaf, layout) for leaf in flat.leaves]
+        self.leaves = _LazyLeaves(flat, layout)
         self._slots_of: list[list[Any]] = [[] for _ in flat.leaves]
         for slot in layout.delays:
             self._slots_of[slot.leaf].append(slot)
