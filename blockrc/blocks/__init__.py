@@ -29,6 +29,7 @@ from .lag_difference import LagDifference
 from .moving_average import MovingAverage
 from .mux import Mux
 from .product import Product
+from .python_function import PythonFunction
 from .saturation import Saturation
 from .selector import Selector
 from .sequence_source import SequenceSource
@@ -44,7 +45,7 @@ from .zero_order_hold import ZeroOrderHold
 __all__ = [
     "CasadiBlock", "Clock", "Constant", "Delay", "Demux", "DiscreteStateSpace",
     "DiscreteTransferFunction", "Enable", "FIR", "Gain", "Integrator", "InternalModel",
-    "LagDifference", "MovingAverage", "Mux", "Product", "Saturation", "Selector",
+    "LagDifference", "MovingAverage", "Mux", "Product", "PythonFunction", "Saturation", "Selector",
     "SequenceSource", "Sine", "StateSpace", "Step", "Sum", "TransferFunction",
     "TransportDelay", "UnitDelay", "ZeroOrderHold",
 ]

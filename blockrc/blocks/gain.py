@@ -5,11 +5,11 @@ from __future__ import annotations
 from typing import Any, Optional
 
 import casadi as ca
-import numpy as np
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
+from ._checks import check_optional_width, real_array
 
 
 class Gain(LeafBlock):
@@ -17,12 +17,14 @@ class Gain(LeafBlock):
 
     Ports
     -----
-    u : input, width n (inferred for a scalar gain)
-    y : output, width n (scalar gain) or rows of K (matrix gain)
+    u : input, width n (inferred for a scalar gain, len(K) for a vector gain,
+        columns of K for a matrix gain)
+    y : output, width n (scalar or vector gain) or rows of K (matrix gain)
 
     Equations
     ---------
-    y = K u
+    y = K u (matrix gain),  y_i = K u_i or y_i = K_i u_i (scalar or vector gain,
+    elementwise)
 
     Timing: inherited.
 
@@ -31,14 +33,25 @@ class Gain(LeafBlock):
     name : str
         Block name.
     gain : float or array_like
-        Scalar, or a matrix (rows = output width, columns = input width).
+        Scalar, vector (elementwise gains) or matrix (rows = output width,
+        columns = input width); tunable parameter ``K``, finite.
     width : int, optional
-        Input width for a scalar gain (default: inferred from the source).
+        Input width for a scalar gain (default: inferred from the source); for
+        a vector or matrix gain it must equal the gain's length or columns.
     """
 
     def __init__(self, name: str, gain: Any, width: Optional[int] = None) -> None:
         super().__init__(name)
-        k = np.array(gain, dtype=float)
+        k = real_array(gain, name, "gain")
+        if k.size == 0:
+            raise ParameterError("gain must not be empty", block=name, parameter="gain", found=f"shape {k.shape}")
+        width = check_optional_width(width, name)
+        columns = k.shape[1] if k.ndim == 2 else k.size
+        if k.ndim in (1, 2) and width is not None and width != columns:
+            raise ParameterError(
+                "width does not match the gain", block=name, parameter="width",
+                expected=f"{columns} (the gain's {'columns' if k.ndim == 2 else 'length'}) or None", found=width,
+            )
         if k.ndim == 0:
             self.declare_input("u", width)
             self.declare_parameter("K", k)
@@ -52,4 +65,6 @@ class Gain(LeafBlock):
             self.declare_parameter("K", k)
             self.declare_output("y", lambda t, x, u, p: p["K"] * u[0], width=k.size)
         else:
-            raise ParameterError("gain must be a scalar, vector or matrix", block=name, found=f"shape {k.shape}")
+            raise ParameterError(
+                "gain must be a scalar, vector or matrix", block=name, parameter="gain", found=f"shape {k.shape}"
+            )

@@ -6,7 +6,8 @@ from typing import Any, Callable, Optional, Sequence
 
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
-from ._checks import check_real
+from ..framework.sample_time import Continuous
+from ._checks import check_history, check_optional_width, check_real
 
 
 class LagDifference(LeafBlock):
@@ -51,7 +52,9 @@ class LagDifference(LeafBlock):
     ) -> None:
         super().__init__(name)
         lag = check_real(lag_s, name, "lag_s", positive=True)
-        self.declare_input("u", width)
-        self.declare_delayed_input("u", lag, initial_history, history_breakpoints)
+        history, breakpoints = check_history(initial_history, history_breakpoints, name)
+        self.declare_input("u", check_optional_width(width, name))
+        self.declare_delayed_input("u", lag, history, breakpoints)
         self.lag_s = lag  # structural: it sets the delay the scheduler keeps history for
         self.declare_output("y", lambda t, x, u, p: (u[0] - u[1]) / lag, width=SameAs("u"), depends_on=("u",))
+        self.declare_sample_time(Continuous())

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import casadi as ca
-import numpy as np
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.sample_time import TimeLike
+from ._checks import check_int, real_array
 
 
 class SequenceSource(LeafBlock):
@@ -35,7 +36,8 @@ class SequenceSource(LeafBlock):
     period_s, offset_s : float
         Sample period and offset [s].
     shift : int
-        The first hit plays column ``shift`` (mod N). Default 0.
+        The first hit plays column ``shift`` (mod N when cyclic; ``>= 0``
+        otherwise, a shift of N or more plays the last column). Default 0.
     cyclic : bool
         Repeat the sequence (default) or hold its last value.
     """
@@ -44,16 +46,21 @@ class SequenceSource(LeafBlock):
         self, name: str, values: Any, period_s: TimeLike, offset_s: TimeLike = 0, *, shift: int = 0, cyclic: bool = True
     ) -> None:
         super().__init__(name)
-        v = np.array(values, dtype=float)
+        v = real_array(values, name, "values")
         if v.ndim == 1:
             v = v[None, :]
         if v.ndim != 2 or v.shape[1] == 0:
-            raise ParameterError("values must have shape (width, N)", block=name, parameter="values", found=v.shape)
-        if not np.all(np.isfinite(v)):
-            raise ParameterError("values must be finite", block=name, parameter="values")
+            raise ParameterError(
+                "values must have shape (width, N)", block=name, parameter="values",
+                expected="a non-empty 1-D sequence or 2-D array", found=f"shape {v.shape}",
+            )
         n = v.shape[1]
+        if cyclic and isinstance(shift, numbers.Integral) and not isinstance(shift, bool):
+            shift = int(shift) % n
+        else:  # non-integers are refused, and a one-shot sequence cannot start before its first value
+            shift = check_int(shift, name, "shift", 0)
         self.declare_parameter("values", v)
-        self.declare_discrete_state([float(shift % n if cyclic else shift)])
+        self.declare_discrete_state([float(shift)])
         self.declare_periodic_update(period_s, offset_s, self._next(n, cyclic))
         self.declare_output("y", self._play(n), width=v.shape[0], depends_on=())
 

@@ -35,6 +35,12 @@ from ..errors import BlockrcError
 COMMANDS: dict[str, str] = {
     "simulate": "blockrc.cli.simulate",
     "draw": "blockrc.cli.draw",
+    "export": "blockrc.cli.export",
+    "paper": "blockrc.cli.paper",
+    "sweep": "blockrc.cli.sweep",
+    "bench": "blockrc.cli.bench",
+    "analyze": "blockrc.cli.analyze",
+    "report": "blockrc.cli.report",
 }
 
 EXIT_OK = 0

@@ -2,13 +2,18 @@
 
 :mod:`.case` reads the pinned numbers, :mod:`.loops` builds the diagrams of
 Fig. 2 and Fig. 4, :mod:`.metrics` measures the errors the paper reports,
-:mod:`.runs` runs the cases and the Fig. 9 sweep, :mod:`.figures` and
-:mod:`.report` write the results.
+:mod:`.runs` runs one case, :mod:`.sweep` the cells of the Fig. 9 sweep through
+a pluggable runner, :mod:`.reproduce` everything ``blockrc paper`` does,
+:mod:`.figures` and :mod:`.report` write the PNG figures and report.md.
 """
 
 from .case import PaperCase
-from .loops import arm_loop, pid_scheme, rc_scheme
+from .loops import arm_loop, initial_arm_state, pid_scheme, rc_scheme
 from .metrics import CaseMetrics, measure
-from .runs import run_case
+from .runs import PAPER_OPTIONS, build_scheme, run_case
+from .sweep import aggregate_sweep, fig9_cells, run_cell, run_cells
 
-__all__ = ["PaperCase", "arm_loop", "pid_scheme", "rc_scheme", "CaseMetrics", "measure", "run_case"]
+__all__ = [
+    "PaperCase", "arm_loop", "initial_arm_state", "pid_scheme", "rc_scheme", "CaseMetrics", "measure",
+    "PAPER_OPTIONS", "build_scheme", "run_case", "aggregate_sweep", "fig9_cells", "run_cell", "run_cells",
+]

@@ -7,6 +7,7 @@ from typing import Any, Optional
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..robots import ArmParameters, load_case
 from ..splines import cyclic_control_points, fir_control_points, via_point_lag
 
@@ -71,6 +72,23 @@ class PaperCase:
     def with_(self, **changes: Any) -> "PaperCase":
         """A copy with some fields changed (e.g. ``knot_span_s``)."""
         return replace(self, **changes)
+
+    def with_knot_span(self, knot_span_s: float) -> "PaperCase":
+        """The same case with another knot span ``T`` [s] (the Fig. 9 sweep).
+
+        The via-points stay; the period becomes ``tau = N T``.
+        """
+        try:
+            T = float(knot_span_s)
+        except (TypeError, ValueError) as exc:
+            raise ParameterError("knot span must be a number", parameter="knot_span_s", found=repr(knot_span_s)) from exc
+        if not (np.isfinite(T) and T > 0):
+            raise ParameterError("knot span must be positive", parameter="knot_span_s", expected="T > 0 [s]", found=T)
+        return replace(self, knot_span_s=T)
+
+    def without_friction(self) -> "PaperCase":
+        """The same case on a frictionless plant (so that the nominal model is exact)."""
+        return replace(self, plant=self.plant.without_friction())
 
     @property
     def n_points(self) -> int:

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Optional, Union
 
 import numpy as np
 
 from ..blocks import SequenceSource
+from ..errors import DiagramError
+from ..framework.block import Block
 from ..framework.diagram import Diagram, DiagramBuilder
 from ..robots import ArmParameters
 from ..robots.blocks import InverseDynamicsController, TwoLinkArm
@@ -21,23 +23,34 @@ def arm_loop(
     law: str,
     hold_sequence: np.ndarray,
     name: str = "arm_loop",
-    plant: Optional[ArmParameters] = None,
+    plant: Optional[Union[ArmParameters, Block]] = None,
 ) -> Diagram:
     """Fig. 4: B-spline generator, inverse-dynamics controller and the arm.
 
     The generator starts in the periodic steady state of ``hold_sequence`` and the
-    arm starts on the generator's reference: ``q(0) = q*(0)``, ``qd(0) = qd*(0)``.
+    arm starts on the generator's reference: ``q(0) = q*(0)``, ``qd(0) = qd*(0)``
+    (:func:`initial_arm_state`).
 
     Ports: input ``p`` (control points, width 2); outputs ``q``, ``qd`` (the arm),
     ``q_ref`` (the generator), ``tau`` (the torques).
+
+    Parameters
+    ----------
+    plant : ArmParameters or Block, optional
+        The true arm: parameters of a :class:`~blockrc.robots.blocks.TwoLinkArm`
+        (default ``case.plant``), or any block or subsystem with input ``tau``
+        (width 2) and outputs ``q``, ``qd`` (width 2) that replaces it, e.g. an
+        FMU; such a block must itself start at :func:`initial_arm_state`.
     """
     T = case.knot_span_s
-    q0 = steady_state_signal(hold_sequence, case.degree, 0, T)(0.0)
-    qd0 = steady_state_signal(hold_sequence, case.degree, 1, T)(0.0)
     b = DiagramBuilder(name)
     gen = b.add(bspline_generator("generator", case.degree, T, 2, hold_sequence, max_derivative=2))
     ctrl = b.add(InverseDynamicsController("controller", model, law))
-    arm = b.add(TwoLinkArm("arm", plant or case.plant, q0, qd0))
+    if isinstance(plant, Block):
+        arm = b.add(_checked_plant_block(plant))
+    else:
+        q0, qd0 = initial_arm_state(case, hold_sequence)
+        arm = b.add(TwoLinkArm("arm", plant or case.plant, q0, qd0))
     b.connect(gen.output("q"), ctrl.input("q_ref"))
     b.connect(gen.output("qd"), ctrl.input("qd_ref"))
     b.connect(gen.output("qdd"), ctrl.input("qdd_ref"))
@@ -52,7 +65,29 @@ def arm_loop(
     return b.build()
 
 
-def pid_scheme(case: PaperCase, model: ArmParameters, name: str = "pid_scheme", plant: Optional[ArmParameters] = None) -> Diagram:
+def initial_arm_state(case: PaperCase, hold_sequence: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(q*(0), qd*(0))`` of the generator started in the steady state of ``hold_sequence`` [rad, rad/s]."""
+    T = case.knot_span_s
+    q0 = steady_state_signal(hold_sequence, case.degree, 0, T)(0.0)
+    qd0 = steady_state_signal(hold_sequence, case.degree, 1, T)(0.0)
+    return q0, qd0
+
+
+def _checked_plant_block(block: Block) -> Block:
+    inputs = set(getattr(block, "input_names", ()))
+    outputs = set(getattr(block, "output_names", ()))
+    if "tau" not in inputs or not {"q", "qd"} <= outputs:
+        raise DiagramError(
+            "a replacement plant needs input 'tau' and outputs 'q', 'qd'", block=getattr(block, "name", repr(block)),
+            expected="inputs ['tau'], outputs ['q', 'qd'] (width 2 each)",
+            found=f"inputs {sorted(inputs)}, outputs {sorted(outputs)}",
+        )
+    return block
+
+
+def pid_scheme(
+    case: PaperCase, model: ArmParameters, name: str = "pid_scheme", plant: Optional[Union[ArmParameters, Block]] = None,
+) -> Diagram:
     """Integral scheme: PID law (17) tracking the exact spline, no learning."""
     hold = case.hold_sequence(case.exact_control_points)
     b = DiagramBuilder(name)
@@ -66,9 +101,13 @@ def pid_scheme(case: PaperCase, model: ArmParameters, name: str = "pid_scheme", 
 
 def rc_scheme(
     case: PaperCase, model: ArmParameters, name: str = "rc_scheme", correction_shift: int = 0,
-    plant: Optional[ArmParameters] = None, kp: Optional[float] = None,
+    plant: Optional[Union[ArmParameters, Block]] = None, kp: Optional[float] = None,
 ) -> Diagram:
-    """Fig. 2: PD law (16) inside the repetitive loop, learning from cycle ``rc_on_cycle``."""
+    """Fig. 2: PD law (16) inside the repetitive loop, learning from cycle ``rc_on_cycle``.
+
+    ``plant`` as in :func:`arm_loop`; ``correction_shift`` misaligns the correction
+    by that many via-points (for the divergence test); ``kp`` overrides ``case.kp``.
+    """
     hold = case.hold_sequence(case.fir_control_points)
     loop = arm_loop(case, model, "pd", hold, plant=plant)
     return repetitive_control(

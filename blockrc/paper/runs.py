@@ -10,6 +10,11 @@ from .case import PaperCase
 from .loops import pid_scheme, rc_scheme
 from .metrics import CaseMetrics, measure
 
+#: Integrator tolerances of the paper's runs. With the library default (rtol 1e-8)
+#: the nominal RC via-point error stalls near 4e-8 at cycle 10; at these it reaches
+#: about 2e-9, well inside the issue's 1e-7, for the same run time.
+PAPER_OPTIONS = SimulationOptions(rtol=1e-10, atol=1e-12)
+
 
 @dataclass(frozen=True)
 class CaseRun:
@@ -43,8 +48,12 @@ def run_case(
     case: PaperCase, scheme: str, gamma: float, seed: int, options: Optional[SimulationOptions] = None,
     keep_result: bool = False, **kwargs: Any,
 ) -> tuple[CaseRun, Optional[SimulationResult]]:
-    """Simulate one case for ``case.cycles`` cycles and measure it."""
+    """Simulate one case for ``case.cycles`` cycles and measure it.
+
+    ``options`` defaults to :data:`PAPER_OPTIONS`; ``kwargs`` go to the scheme's
+    builder (e.g. ``correction_shift``, ``plant``, ``kp`` for ``"rc"``).
+    """
     diagram = build_scheme(case, scheme, gamma, seed, **kwargs)
-    result = simulate(diagram, case.cycles * case.period_s, options=options or SimulationOptions())
+    result = simulate(diagram, case.cycles * case.period_s, options=options or PAPER_OPTIONS)
     run = CaseRun(scheme, gamma, seed, case.knot_span_s, measure(result, case))
     return run, (result if keep_result else None)

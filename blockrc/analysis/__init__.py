@@ -1,0 +1,20 @@
+"""Stability analysis: condition (13), the real loop's lifted map, linearisation.
+
+* :mod:`.spline_plant` -- ``Z{H0 M^d}``, exact (knot values), and its check by simulation.
+* :mod:`.loop_function` -- ``L(z) = H(z) Kp z^m Z{H0 M^d}`` of Fig. 3.
+* :mod:`.trig_polynomial` -- certified extrema of cosine polynomials.
+* :mod:`.condition13` -- condition (13), its margin, the Kp range.
+* :mod:`.nominal_loop` -- the nominal loop of Fig. 3 from the library's blocks.
+* :mod:`.arm_span_map`, :mod:`.periodic_orbit`, :mod:`.lifted_map`,
+  :mod:`.convergence` -- the real arm loop of Fig. 2 linearised cycle to cycle.
+* :mod:`.linearize` -- any continuous or discrete diagram as a python-control ``StateSpace``.
+* :mod:`.plots` -- Nyquist and decay figures.
+
+``docs/stability.md`` describes the methods.
+"""
+
+from .condition13 import Condition13, KpRange, check_condition_13, kp_range
+from .linearize import linearize
+from .loop_function import LoopFunction
+
+__all__ = ["Condition13", "KpRange", "LoopFunction", "check_condition_13", "kp_range", "linearize"]

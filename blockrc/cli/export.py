@@ -1,0 +1,56 @@
+"""``blockrc export MODEL.py``: write a model file's diagram as a checked FMU.
+
+The model file may define ``FMU_EXPORT``, a dict of keywords for
+:func:`blockrc.fmi.export.export_fmu` (``parameters``, ``units``, ``description``,
+``output_derivatives``, ``stop_time``, ``step_size``). The FMU is validated
+before it is written (FMPy validation, a run through FMPy, comparison with
+blockrc); ``--no-validate`` skips that.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from ..fmi.export import SolverSettings, export_fmu
+from .model_file import load_model, parse_model_options
+
+HELP = "export a model file as an FMU (FMI 2/3, ME/CS), checked against blockrc"
+MODEL_OPTIONS = True
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Declare the arguments of ``blockrc export``."""
+    parser.add_argument("model", type=Path, help="model file (Python, defines build() returning a Diagram)")
+    parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
+    parser.add_argument("--fmi-type", choices=("me", "cs"), default="me",
+                        help="me: Model Exchange, cs: Co-Simulation (default me)")
+    parser.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.fmu", help="the FMU to write")
+    parser.add_argument("--solver", choices=("dopri5", "rk4"), default="dopri5",
+                        help="co-simulation solver: adaptive Dormand-Prince 5(4) (default) or fixed-step RK4")
+    parser.add_argument("--rtol", type=float, default=SolverSettings.rtol, help="DOPRI5 relative tolerance")
+    parser.add_argument("--atol", type=float, default=SolverSettings.atol, help="DOPRI5 absolute tolerance")
+    parser.add_argument("--fixed-step", type=float, default=SolverSettings.fixed_step_s, metavar="S",
+                        help="RK4 step [s]")
+    parser.add_argument("--no-validate", dest="validate", action="store_false",
+                        help="skip the checks before writing (not recommended)")
+    parser.epilog = "Further --name value arguments after MODEL are passed to the model's build(name=value)."
+
+
+def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
+    """Export and print what was checked."""
+    model = load_model(args.model)
+    diagram = model.build(parse_model_options(model_options, model))
+    keywords: dict[str, Any] = dict(getattr(model.module, "FMU_EXPORT", {}) or {})
+    solver = SolverSettings(args.solver, args.rtol, args.atol, args.fixed_step)
+    start = time.perf_counter()
+    report = export_fmu(diagram, args.output, args.fmi_version, args.fmi_type, solver=solver,
+                        validate=args.validate, **keywords)
+    print(f"wrote {report.path} (FMI {report.fmi_version}, {'Model Exchange' if report.fmi_type == 'me' else 'Co-Simulation'}, "
+          f"identifier {report.identifier}) in {time.perf_counter() - start:.1f} s")
+    print(f"  event functions: {report.rate_sets}, delayed reads: {report.delays}")
+    for name, value in report.checks.items():
+        print(f"  {name}: {value}")
+    return 0

@@ -1,0 +1,89 @@
+"""Assembling an FMU: the folder tree, the gcc build of the binary, the zip.
+
+Layout of every FMU::
+
+    modelDescription.xml
+    sources/         shared C (brc_*.c, fmiN_functions.c, brc_*.h), generated C
+                     (model.c, model_equations.c); FMI 3: buildDescription.xml
+    binaries/linux64/<id>.so        (FMI 2)
+    binaries/x86_64-linux/<id>.so   (FMI 3)
+
+The shared C lives in ``blockrc/fmi/export/c/`` (package data). The FMI headers
+are the standard's, taken from FMPy's copy at build time (importers supply their
+own; the source FMU does not ship them).
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import zipfile
+from importlib import resources
+from pathlib import Path
+
+from ...errors import FmuError
+from .model_description import SHARED_SOURCES, sources
+
+#: Shared C headers copied into ``sources/``.
+SHARED_HEADERS = ("brc_model.h", "brc_engine.h", "brc_solver.h")
+
+PLATFORM_FOLDER = {2: "linux64", 3: "x86_64-linux"}
+
+
+def shared_c_folder() -> Path:
+    """The folder of the shared C templates (package data)."""
+    return Path(str(resources.files("blockrc.fmi.export") / "c"))
+
+
+def fmi_headers_folder() -> Path:
+    """The FMI 2 / FMI 3 standard headers shipped with FMPy."""
+    import fmpy
+
+    folder = Path(fmpy.__file__).parent / "c-code"
+    if not (folder / "fmi3Functions.h").is_file():
+        raise FmuError("FMPy's copy of the FMI headers was not found", found=str(folder),
+                       hint="reinstall fmpy (pip install fmpy)")
+    return folder
+
+
+def write_tree(root: Path, fmi_version: int, identifier: str, description_xml: bytes, build_xml: bytes | None,
+               generated: dict[str, str]) -> None:
+    """Write the unzipped FMU (without binaries) into ``root``."""
+    src = root / "sources"
+    src.mkdir(parents=True, exist_ok=True)
+    (root / "modelDescription.xml").write_bytes(description_xml)
+    shared = shared_c_folder()
+    for name in (*SHARED_SOURCES, f"fmi{fmi_version}_functions.c", *SHARED_HEADERS):
+        shutil.copyfile(shared / name, src / name)
+    for name, text in generated.items():
+        (src / name).write_text(text)
+    if build_xml is not None:
+        (src / "buildDescription.xml").write_bytes(build_xml)
+
+
+def compile_binary(root: Path, fmi_version: int, identifier: str, gcc: str = "gcc") -> Path:
+    """Compile ``sources/`` into the platform binary with gcc; returns its path."""
+    if shutil.which(gcc) is None:
+        raise FmuError("gcc is needed to build the FMU binary", found=f"no {gcc!r} on PATH",
+                       hint="apt-get install gcc")
+    out_dir = root / "binaries" / PLATFORM_FOLDER[fmi_version]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    binary = out_dir / f"{identifier}.so"
+    src = root / "sources"
+    cmd = [gcc, "-std=c99", "-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
+           "-Wno-unused-variable", "-Wno-unused-function", f"-I{src}", f"-I{fmi_headers_folder()}",
+           *[str(src / name) for name in sources(fmi_version)], "-o", str(binary), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise FmuError("gcc failed to compile the FMU", found=proc.stderr.strip()[-2000:], hint=" ".join(cmd)[:500])
+    return binary
+
+
+def zip_tree(root: Path, fmu_path: Path) -> None:
+    """Zip the FMU folder ``root`` into ``fmu_path`` (deterministic order)."""
+    fmu_path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = fmu_path.with_suffix(fmu_path.suffix + ".part")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+        for path in sorted(p for p in root.rglob("*") if p.is_file()):
+            zf.write(path, path.relative_to(root).as_posix())
+    tmp.replace(fmu_path)

@@ -1,0 +1,210 @@
+"""``export_fmu``: a built diagram to an FMU (FMI 2.0 / 3.0, Model Exchange / Co-Simulation)."""
+
+from __future__ import annotations
+
+import hashlib
+import re
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Optional, Sequence, Union
+
+from ...errors import FmuError, ParameterError
+from ...framework.diagram import Diagram
+from ...framework.layout import Layout
+from ...simulation.evaluation import FusedSystem
+from ...simulation.options import SimulationOptions
+from .build import compile_binary, write_tree, zip_tree
+from .codegen import SolverSettings, dependencies, generate, start_values
+from .model_description import DescriptionInfo, build_description, model_description
+from .variables import build_variables
+
+
+@dataclass(frozen=True)
+class ExportReport:
+    """What an export produced and how it was checked.
+
+    Attributes
+    ----------
+    path : Path
+        The FMU written.
+    identifier : str
+        Model identifier (binary name, C prefix).
+    fmi_version, fmi_type
+        As exported.
+    rate_sets : int
+        Number of generated event functions (sets of rates that hit together).
+    delays : int
+        Delayed reads carried by the C history.
+    checks : dict
+        Validation results (name -> measured value or message); empty when
+        ``validate=False``.
+    """
+
+    path: Path
+    identifier: str
+    fmi_version: int
+    fmi_type: str
+    rate_sets: int
+    delays: int
+    checks: dict[str, object] = field(default_factory=dict)
+
+
+def _identifier(name: str) -> str:
+    ident = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    return ident if ident[:1].isalpha() else f"m_{ident}"
+
+
+def export_fmu(
+    diagram: Diagram,
+    path: Union[str, Path],
+    fmi_version: int = 2,
+    fmi_type: str = "me",
+    *,
+    model_name: Optional[str] = None,
+    parameters: Sequence[str] = (),
+    units: Optional[Mapping[str, str]] = None,
+    solver: Optional[SolverSettings] = None,
+    options: Optional[SimulationOptions] = None,
+    output_derivatives: bool = False,
+    description: str = "",
+    stop_time: float = 1.0,
+    step_size: float = 1e-2,
+    validate: bool = True,
+    validation: Optional["object"] = None,
+) -> ExportReport:
+    """Export a diagram as an FMU, checked before it is written.
+
+    The diagram's exported inputs become FMI inputs, its exported outputs FMI
+    outputs, the listed block parameters tunable FMI parameters. The equations are
+    CasADi's generated C of the fused diagram; the FMI functions, the scheduler
+    (exact integer ticks, delay history) and the solvers are the shared C in
+    ``blockrc/fmi/export/c``. The binary is built with gcc for Linux x86-64.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        A built diagram whose blocks are all symbolic.
+    path : str or Path
+        The ``.fmu`` to write.
+    fmi_version : {2, 3}
+        FMI version.
+    fmi_type : {"me", "cs"}
+        Model Exchange or Co-Simulation.
+    model_name : str, optional
+        ``modelName`` and (sanitised) model identifier; default the file stem.
+    parameters : sequence of str
+        Block parameters to expose, as ``"leaf/path.name"`` relative to the top
+        diagram (e.g. ``"arm.J"``). Everything else is compiled in.
+    units : mapping, optional
+        Unit per port or parameter name (e.g. ``{"tau": "N.m", "J": "kg.m2"}``).
+    solver : SolverSettings, optional
+        The co-simulation solver (default DOPRI5, rtol 1e-10, atol 1e-12).
+    options : SimulationOptions, optional
+        Supplies ``nodes`` (history pieces) and ``max_interval_s``, as in blockrc.
+    output_derivatives : bool
+        Also generate d/dt of the outputs (FMI ``maxOutputDerivativeOrder=1``,
+        ``fmi2GetRealOutputDerivatives`` / ``fmi3GetOutputDerivatives``).
+    description : str
+        Model description text.
+    stop_time, step_size : float
+        The DefaultExperiment.
+    validate : bool
+        Run the checks of :func:`blockrc.fmi.export.validation.validate_export`
+        before writing (FMPy validation, a run through FMPy, comparison with
+        blockrc). Default True.
+    validation : ValidationSpec, optional
+        What the comparison runs (default: from ``stop_time`` / ``step_size``).
+
+    Returns
+    -------
+    ExportReport
+
+    Raises
+    ------
+    FmuError
+        If the diagram cannot be exported, gcc fails, or a check fails (the FMU
+        is then not written).
+    """
+    if fmi_version not in (2, 3):
+        raise ParameterError("unsupported FMI version", parameter="fmi_version", expected="2 or 3", found=fmi_version)
+    if fmi_type not in ("me", "cs"):
+        raise ParameterError("unknown FMU type", parameter="fmi_type", expected="'me' or 'cs'", found=repr(fmi_type))
+    path = Path(path)
+    if path.suffix != ".fmu":
+        raise ParameterError("the output file must end in .fmu", parameter="path", found=str(path))
+    options = options or SimulationOptions()
+    solver = solver or SolverSettings()
+    if solver.method not in ("dopri5", "rk4"):
+        raise ParameterError("unknown solver", parameter="solver.method", expected="'dopri5' or 'rk4'",
+                             found=repr(solver.method))
+    flat = diagram.flat
+    bad = [leaf.path for leaf in flat.leaves if not leaf.block.symbolic]
+    if bad:
+        raise FmuError("only symbolic blocks can be exported (their equations become C)", block=bad[0],
+                       found=f"non-symbolic blocks: {bad[:5]}", hint="write the block's callbacks with CasADi")
+    layout = Layout(flat, options.nodes)
+    if fmi_type == "me" and layout.delays:
+        slot = layout.delays[0]
+        raise FmuError(
+            "Model Exchange cannot carry delayed reads (the importer's solver owns the time steps)",
+            block=flat.leaves[slot.leaf].path, found=f"{len(layout.delays)} delayed reads",
+            hint="export as Co-Simulation (fmi_type='cs')",
+        )
+    name = model_name or path.stem
+    identifier = _identifier(name)
+    fused = FusedSystem(flat, layout)
+    values = start_values(flat, layout)
+    with_states = fmi_type == "me"
+    variables = build_variables(flat, layout, fmi_version, True, with_states, parameters, dict(units or {}), values.xc,
+                                values.p)
+    delays = [slot.spec.delay_s for slot in layout.delays]
+    max_interval = options.max_interval_s or min(delays + [1.0])
+    token = _token(name, fmi_version, fmi_type, variables)
+    gen = generate(identifier, token, flat, layout, fused, variables, values, solver, max_interval,
+                   output_derivatives)
+    deps = dependencies(fused, layout, variables, with_states)
+    info = DescriptionInfo(name, identifier, token, fmi_version, fmi_type, description or f"{diagram.name} (blockrc)",
+                           stop_time, step_size, solver.rtol, output_derivatives, layout.nx)
+    with tempfile.TemporaryDirectory(prefix="blockrc_fmu_") as tmp:
+        root = Path(tmp) / "fmu"
+        write_tree(root, fmi_version, identifier, model_description(info, variables, deps),
+                   build_description(identifier) if fmi_version == 3 else None,
+                   {"model.c": gen.model_c, "model_equations.c": gen.equations_c})
+        compile_binary(root, fmi_version, identifier)
+        candidate = Path(tmp) / path.name
+        zip_tree(root, candidate)
+        checks: dict[str, object] = {}
+        if validate:
+            from .validation import ValidationSpec, validate_export
+
+            spec = validation if validation is not None else ValidationSpec(stop_time=stop_time, step_size=step_size)
+            checks = validate_export(candidate, diagram, fmi_version, fmi_type, spec, options,  # type: ignore[arg-type]
+                                     before_events=frozenset() if gen.eager_events else _held_outputs(fused, layout))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        candidate.replace(path) if candidate.stat().st_dev == path.parent.stat().st_dev else path.write_bytes(
+            candidate.read_bytes())
+    return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks)
+
+
+def _held_outputs(fused: FusedSystem, layout: Layout) -> frozenset[str]:
+    """Exported outputs that depend on held values of periodic blocks (they change at events)."""
+    import casadi as ca
+
+    t, xc, held, hist, p, ext = fused.signals_fn.sx_in()
+    sig = fused.signals_fn(t, xc, held, hist, p, ext)
+    if not held.numel():
+        return frozenset()
+    out = set()
+    for name, sid in layout.flat.outputs.items():
+        sl = layout.signal[sid]
+        if sl.stop > sl.start and ca.jacobian_sparsity(sig[sl.start:sl.stop], held).nnz():
+            out.add(name)
+    return frozenset(out)
+
+
+def _token(name: str, fmi_version: int, fmi_type: str, variables: object) -> str:
+    digest = hashlib.sha1(repr((name, fmi_version, fmi_type, [
+        (v.name, v.kind, v.index) for v in variables.variables  # type: ignore[attr-defined]
+    ])).encode()).hexdigest()
+    return "{" + f"{digest[:8]}-{digest[8:12]}-{digest[12:16]}-{digest[16:20]}-{digest[20:32]}" + "}"

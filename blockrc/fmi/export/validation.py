@@ -1,0 +1,302 @@
+"""Checks every export passes before it is written.
+
+1. ``fmpy.validation.validate_fmu`` reports no problem (schema, names, model
+   structure, start values, units).
+2. The binary loads and runs through ``fmpy.simulate_fmu``.
+3. Its outputs equal blockrc's simulation of the same diagram under the same
+   inputs: a staircase ``u_j(t) = amplitude * sin(0.9 k + 1.7 j)`` on
+   ``[k T_u, (k + 1) T_u)`` for input element j. Model Exchange runs under
+   FMPy's CVODES at ``relative_tolerance=1e-12`` (error bound ``me_tolerance``);
+   Co-Simulation is stepped by FMPy's FMU classes at ``step_size`` with the
+   inputs set at every communication point (bound ``cs_tolerance``, the embedded
+   solver's accuracy). Errors are relative to ``max(1, max |y|)``.
+4. Co-Simulation: the FMU state saved mid-run and restored reproduces the same
+   step exactly (``fmiGetFMUState`` / ``fmiSetFMUState``), and a serialized copy
+   too.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+
+from ...blocks import SequenceSource
+from ...errors import FmuError
+from ...framework.diagram import Diagram, DiagramBuilder
+from ...simulation.options import SimulationOptions
+from ...simulation.simulator import simulate
+
+
+@dataclass(frozen=True)
+class ValidationSpec:
+    """What the comparison with blockrc runs.
+
+    Parameters
+    ----------
+    stop_time : float
+        Length of the comparison run [s].
+    step_size : float
+        Output interval (ME) and communication step (CS) [s].
+    input_period : float, optional
+        Hold time of the staircase inputs [s]; default ``10 * step_size``.
+    amplitude : float
+        Amplitude of the staircase inputs.
+    me_tolerance, cs_tolerance : float
+        Bounds of the scaled output error.
+    """
+
+    stop_time: float = 1.0
+    step_size: float = 1e-2
+    input_period: Optional[float] = None
+    amplitude: float = 1.0
+    me_tolerance: float = 1e-8
+    cs_tolerance: float = 1e-7
+
+    @property
+    def hold(self) -> float:
+        return self.input_period if self.input_period is not None else 10 * self.step_size
+
+
+def staircase(spec: ValidationSpec, width: int) -> np.ndarray:
+    """Values (width, N) of the validation staircase, N holds covering the run."""
+    n = int(np.ceil(spec.stop_time / spec.hold - 1e-9)) + 2
+    k = np.arange(n)[None, :]
+    j = np.arange(width)[:, None]
+    return spec.amplitude * np.sin(0.9 * k + 1.7 * j)
+
+
+def native_run(diagram: Diagram, spec: ValidationSpec, options: SimulationOptions) -> Any:
+    """blockrc's own run of ``diagram`` under the staircase inputs (rtol 1e-12,
+    intervals no longer than ``step_size``)."""
+    flat = diagram.flat
+    b = DiagramBuilder(f"{diagram.name}_validation")
+    model = b.add(diagram)
+    for name, ext in flat.external_inputs.items():
+        src = b.add(SequenceSource(f"input_{name}", staircase(spec, ext.width), spec.hold, cyclic=False))
+        b.connect(src.output("y"), model.input(name))
+    for name in flat.outputs:
+        b.export_output(model.output(name), name)
+    # short intervals: the reference is sampled through its per-interval polynomials
+    longest = min(options.max_interval_s or spec.step_size, spec.step_size)
+    return simulate(b.build(), spec.stop_time, options=options.with_(rtol=1e-12, atol=1e-14, max_interval_s=longest))
+
+
+def _outputs(md: Any) -> list[Any]:
+    return [v for v in md.modelVariables if v.causality == "output"]
+
+
+def _inputs(md: Any) -> list[Any]:
+    return [v for v in md.modelVariables if v.causality == "input"]
+
+
+def _element(name: str) -> tuple[str, int]:
+    """``"tau[2]"`` -> ("tau", 1); ``"y"`` -> ("y", 0)."""
+    if name.endswith("]") and "[" in name:
+        base, _, idx = name[:-1].rpartition("[")
+        return base, int(idx.split(",")[0]) - 1
+    return name, 0
+
+
+def _scaled_error(fmu_values: np.ndarray, native_values: np.ndarray) -> float:
+    if not (np.all(np.isfinite(fmu_values)) and np.all(np.isfinite(native_values))):
+        return float("inf")
+    scale = max(1.0, float(np.max(np.abs(native_values)))) if native_values.size else 1.0
+    return float(np.max(np.abs(fmu_values - native_values))) / scale if native_values.size else 0.0
+
+
+def _input_table(md: Any, spec: ValidationSpec, widths: dict[str, int]) -> Optional[np.ndarray]:
+    inputs = _inputs(md)
+    if not inputs:
+        return None
+    values = {name: staircase(spec, w) for name, w in widths.items()}
+    n = values[next(iter(values))].shape[1] if values else 0
+    rows = []
+    for k in range(n):
+        t0 = k * spec.hold
+        for t in (t0, min((k + 1) * spec.hold, spec.stop_time + spec.hold)):
+            rows.append((t, *[values[_element(v.name)[0]][_element(v.name)[1], k] for v in inputs]))
+    dtype = [("time", np.float64)] + [(v.name, np.float64) for v in inputs]
+    return np.array(rows, dtype=dtype)
+
+
+def _compare(result_times: np.ndarray, fmu_columns: dict[str, np.ndarray], native: Any,
+             before_events: frozenset[str] = frozenset()) -> float:
+    """Largest scaled error; outputs in ``before_events`` (held outputs of an FMU that
+    processes a communication point's events in the next step) are compared with
+    blockrc's value just before each instant, and not at the start."""
+    worst = 0.0
+    for name, column in fmu_columns.items():
+        base, idx = _element(name)
+        times, values = result_times, column
+        if base in before_events:
+            keep = times > 0
+            times, values = times[keep] - 1e-9 * np.maximum(1.0, times[keep]), values[keep]
+        ref = np.asarray(native.sample(base, times)).reshape(len(times), -1)[:, idx]
+        worst = max(worst, _scaled_error(values, ref))
+    return worst
+
+
+def run_me(fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int]) -> Any:
+    """FMPy ``simulate_fmu`` (CVODES, rtol 1e-12) of an ME FMU under the staircase."""
+    import fmpy
+
+    return fmpy.simulate_fmu(
+        str(fmu), fmi_type="ModelExchange", stop_time=spec.stop_time, output_interval=spec.step_size,
+        relative_tolerance=1e-12, input=_input_table(md, spec, widths), output=[v.name for v in _outputs(md)],
+    )
+
+
+class _Slave:
+    """The few calls the CS check needs, over FMPy's FMU2Slave / FMU3Slave."""
+
+    def __init__(self, fmu: Path, md: Any, unzipdir: str) -> None:
+        from fmpy import instantiate_fmu
+
+        self.v3 = md.fmiVersion.startswith("3")
+        self.fmu = instantiate_fmu(unzipdir, md, fmi_type="CoSimulation")
+        if self.v3:
+            self.fmu.enterInitializationMode(startTime=0.0)
+        else:
+            self.fmu.setupExperiment(startTime=0.0)
+            self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def set(self, vrs: list[int], values: list[float]) -> None:
+        (self.fmu.setFloat64 if self.v3 else self.fmu.setReal)(vrs, values)
+
+    def get(self, vrs: list[int]) -> list[float]:
+        return list((self.fmu.getFloat64 if self.v3 else self.fmu.getReal)(vrs))
+
+    def step(self, t: float, h: float) -> None:
+        self.fmu.doStep(t, h)
+
+    def get_state(self) -> Any:
+        return self.fmu.getFMUState() if self.v3 else self.fmu.getFMUstate()
+
+    def set_state(self, state: Any) -> None:
+        (self.fmu.setFMUState if self.v3 else self.fmu.setFMUstate)(state)
+
+    def serialize(self, state: Any) -> bytes:
+        return self.fmu.serializeFMUState(state) if self.v3 else self.fmu.serializeFMUstate(state)
+
+    def deserialize(self, data: bytes) -> Any:
+        return self.fmu.deserializeFMUState(data) if self.v3 else self.fmu.deSerializeFMUstate(data)
+
+    def free_state(self, state: Any) -> None:
+        (self.fmu.freeFMUState if self.v3 else self.fmu.freeFMUstate)(state)
+
+    def close(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+STATE_CHECK = True
+
+
+def run_cs(fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int]) -> tuple[np.ndarray, dict[str, np.ndarray], bool]:
+    """Step a CS FMU at ``step_size`` with the staircase inputs; also test state restore."""
+    from fmpy import extract
+
+    inputs, outputs = _inputs(md), _outputs(md)
+    values = {name: staircase(spec, w) for name, w in widths.items()}
+    unzipdir = extract(str(fmu))
+    try:
+        slave = _Slave(fmu, md, unzipdir)
+        n = int(round(spec.stop_time / spec.step_size))
+        out_vrs = [v.valueReference for v in outputs]
+        in_vrs = [v.valueReference for v in inputs]
+        times, rows = [], []
+        restored_ok = True
+
+        def set_inputs(t: float) -> None:
+            if in_vrs:
+                j = int(np.floor(t / spec.hold + 1e-9))
+                slave.set(in_vrs, [float(values[_element(v.name)[0]][_element(v.name)[1], j]) for v in inputs])
+
+        for k in range(n + 1):
+            t = k * spec.step_size
+            set_inputs(t)  # outputs at t see the inputs at t (feedthrough)
+            times.append(t)
+            rows.append(slave.get(out_vrs))
+            if k == n:
+                break
+            if k == n // 2 and STATE_CHECK:
+                state = slave.get_state()
+                blob = slave.serialize(state)
+                slave.step(t, spec.step_size)
+                first = slave.get(out_vrs)
+                slave.set_state(state)
+                slave.step(t, spec.step_size)
+                second = slave.get(out_vrs)
+                copy = slave.deserialize(blob)
+                slave.set_state(copy)
+                slave.step(t, spec.step_size)
+                third = slave.get(out_vrs)
+                restored_ok = first == second == third
+                slave.free_state(state)
+                slave.free_state(copy)
+            else:
+                slave.step(t, spec.step_size)
+        slave.close()
+    finally:
+        shutil.rmtree(unzipdir, ignore_errors=True)
+    data = np.array(rows)
+    return np.array(times), {v.name: data[:, i] for i, v in enumerate(outputs)}, restored_ok
+
+
+def validate_export(
+    fmu: Path, diagram: Diagram, fmi_version: int, fmi_type: str, spec: ValidationSpec, options: SimulationOptions,
+    before_events: frozenset[str] = frozenset(),
+) -> dict[str, object]:
+    """Run the checks of this module on ``fmu``; raise :class:`FmuError` on the first failure.
+
+    ``before_events`` names the outputs of a CS FMU whose events at a communication
+    point are processed at the start of the next step (they read inputs): those
+    are compared with blockrc's value just before each instant.
+    """
+    import fmpy
+    from fmpy.validation import validate_fmu
+
+    checks: dict[str, object] = {}
+    problems = validate_fmu(str(fmu))
+    if problems:
+        raise FmuError("the exported FMU does not validate (fmpy.validation)", block=diagram.name,
+                       found="; ".join(problems)[:1000])
+    checks["fmpy_validate"] = "no problems"
+    md = fmpy.read_model_description(str(fmu))
+    flat = diagram.flat
+    widths = {name: ext.width for name, ext in flat.external_inputs.items()}
+    try:
+        smoke = fmpy.simulate_fmu(str(fmu), stop_time=spec.stop_time, output_interval=spec.step_size,
+                                  input=_input_table(md, spec, widths))
+    except Exception as exc:  # noqa: BLE001 - any failure of the binary is reported with the FMU
+        raise FmuError("the exported FMU does not run in fmpy.simulate_fmu", block=diagram.name,
+                       found=f"{type(exc).__name__}: {exc}") from exc
+    checks["fmpy_simulate_rows"] = len(smoke)
+    native = native_run(diagram, spec, options)
+    if fmi_type == "me":
+        res = run_me(fmu, md, spec, widths)
+        times = res["time"]
+        err = _compare(times, {v.name: res[v.name] for v in _outputs(md)}, native)
+        bound = spec.me_tolerance
+    else:
+        times, columns, restored = run_cs(fmu, md, spec, widths)
+        if not restored:
+            raise FmuError("restoring a saved FMU state does not reproduce the step", block=diagram.name,
+                           found="different outputs after fmiSetFMUState")
+        checks["state_restore"] = "exact"
+        err = _compare(times, columns, native, before_events)
+        bound = spec.cs_tolerance
+    checks["max_scaled_error"] = err
+    if not err <= bound:
+        raise FmuError("the FMU's outputs differ from blockrc's simulation", block=diagram.name,
+                       expected=f"scaled error <= {bound:g}", found=f"{err:.3g}",
+                       hint="tighten the solver (SolverSettings) or check the model")
+    return checks
+
+
+__all__ = ["ValidationSpec", "validate_export", "native_run", "staircase"]

@@ -1,0 +1,213 @@
+"""What both FMU blocks share: ports, parameters and start values from the FMU.
+
+The block object is part of the immutable diagram: it holds the checked FMU
+archive, the variable groups and the default values. FMU *instances* are
+run-time resources; they are created per run and kept in a
+:class:`~blockrc.fmi.importing.lifetime.RunInstances` registry (see
+``docs/fmi-import.md``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Optional, Sequence
+
+import numpy as np
+
+from ...framework.block import LeafBlock
+from .archive import FmuArchive, open_fmu
+from .errors import FmuError
+from .instance import FmuInstance
+from .lifetime import RunInstances
+from .variables import PortMap, VariableGroup, group_variables, identifier, variable_width
+
+Settings = list[tuple[VariableGroup, Any]]
+
+
+def _split_port_map(port_map: Optional[PortMap], names: set[str]) -> dict[str, Any]:
+    out = {}
+    for port, vars_ in (port_map or {}).items():
+        listed = [vars_] if isinstance(vars_, str) else list(vars_)
+        if all(v in names for v in listed):
+            out[port] = listed
+    return out
+
+
+class FmuBlockBase(LeafBlock):
+    """Common constructor of :class:`CoSimulationFmu` and :class:`ModelExchangeFmu`.
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    fmu : str, Path or FmuArchive
+        The FMU file.
+    kind : {"me", "cs"}
+        The interface used.
+    parameters : mapping, optional
+        Parameter values by group name (``"T"``, a vector) or variable name
+        (``"T[1]"``, ``"fail_status"``). Real parameters become block parameters
+        with these defaults (tunable per context, applied at each run's
+        initialisation); other types are fixed settings.
+    start_values : mapping, optional
+        Start values of any variable (states, inputs, parameters), by group or
+        variable name, set before initialisation.
+    port_map : mapping, optional
+        ``port -> variable name(s)`` overriding the automatic grouping.
+    """
+
+    def __init__(
+        self, name: str, fmu: Any, kind: str, *, parameters: Optional[Mapping[str, Any]] = None,
+        start_values: Optional[Mapping[str, Any]] = None, port_map: Optional[PortMap] = None,
+    ) -> None:
+        super().__init__(name, symbolic=False)
+        self.archive = fmu if isinstance(fmu, FmuArchive) else open_fmu(fmu)
+        self.kind = kind
+        self.archive.extract_for(kind)  # fails early: wrong interface, no binary for this platform
+        md = self.archive.model_description
+        label = self.archive.label
+        variables = [v for v in md.modelVariables if getattr(v, "alias", None) is None]
+        self._variables = {v.name: v for v in variables}
+        ins = [v for v in variables if v.causality == "input"]
+        outs = [v for v in variables if v.causality == "output"]
+        pars = [v for v in variables if v.causality == "parameter" and v.variability in ("fixed", "tunable")]
+        in_map = _split_port_map(port_map, {v.name for v in ins})
+        out_map = _split_port_map(port_map, {v.name for v in outs})
+        unplaced = [port for port in (port_map or {}) if port not in in_map and port not in out_map]
+        if unplaced:
+            raise FmuError(
+                "port map names variables that are not all inputs or all outputs of the FMU", block=name, fmu=label,
+                port=unplaced, expected=f"inputs {[v.name for v in ins][:12]} or outputs {[v.name for v in outs][:12]}",
+            )
+        self.input_groups = group_variables(ins, label, "input", in_map)
+        bad = [g.name for g in self.input_groups if not g.is_real]
+        if bad:
+            raise FmuError(
+                "the FMU has inputs that are not real-valued", block=name, fmu=label, port=bad,
+                expected="Real / Float64 inputs", hint="blockrc signals are real vectors",
+            )
+        out_groups = group_variables(outs, label, "output", out_map)
+        self.output_groups = [g for g in out_groups if g.is_real]
+        #: Outputs left out because they are not real-valued.
+        self.skipped_outputs = [g.name for g in out_groups if not g.is_real]
+        groups = group_variables(pars, label, "parameter")
+        self.parameter_groups = [g for g in groups if g.is_real]
+        self._fixed_settings: Settings = []
+        self._start_settings: Settings = []
+        defaults = {g.name: g.start() for g in self.parameter_groups}
+        for g in self.parameter_groups:
+            if defaults[g.name] is None:
+                raise FmuError("a parameter has no start value", block=name, fmu=label, parameter=g.name)
+        by_var = {v.name: g for g in groups for v in g.variables}
+        other = {g.name: g for g in groups if not g.is_real}
+        for key, value in (parameters or {}).items():
+            if self._set_default(defaults, by_var, key, value):
+                continue
+            if key in other or key in by_var:
+                g = other.get(key) or by_var[key]
+                single = g if key in other else VariableGroup(key, (self._variables[key],), 1)
+                self._fixed_settings.append((single, [value] if g.type_name == "String" else self._values(key, value, single.width)))
+                continue
+            raise FmuError(
+                "no such parameter in the FMU", block=name, fmu=label, parameter=key,
+                expected=f"one of {sorted(defaults) + sorted(other)}",
+            )
+        for key, value in (start_values or {}).items():
+            if self._set_default(defaults, by_var, key, value):
+                continue
+            g = self._group_of(key)
+            if any(v.variability == "constant" for v in g.variables):
+                raise FmuError("a constant variable has no settable start value", block=name, fmu=label, parameter=key)
+            self._start_settings.append((g, [value] if g.type_name == "String" else self._values(key, value, g.width)))
+        for g in self.parameter_groups:
+            value = defaults[g.name]
+            self.declare_parameter(g.name, value if g.width > 1 or len(g.variables) > 1 else value[0])
+        self._runs = RunInstances()
+
+    # ------------------------------------------------------------ helpers
+    def _set_default(self, defaults: dict[str, Any], by_var: dict[str, VariableGroup], key: str, value: Any) -> bool:
+        """Change the default of a real parameter (by group or element name); False if ``key`` is none."""
+        if key in defaults:
+            defaults[key] = self._values(key, value, defaults[key].size)
+            return True
+        g = by_var.get(key)
+        if g is None or not g.is_real:
+            return False
+        if g.width != len(g.variables):
+            raise FmuError("set an array parameter by its name", block=self.name, fmu=self.archive.label, parameter=key)
+        defaults[g.name] = defaults[g.name].copy()
+        defaults[g.name][g.variable_names.index(key)] = float(value)
+        return True
+
+    def _group_of(self, key: str) -> VariableGroup:
+        for g in self.input_groups + self.output_groups + self.parameter_groups:
+            if g.name == key:
+                return g
+        if key in self._variables:
+            v = self._variables[key]
+            return VariableGroup(key, (v,), variable_width(v))
+        elements = [v for n, v in self._variables.items() if n.startswith(key + "[")]
+        if elements:
+            for g in group_variables(elements, self.archive.label, "variable"):
+                if g.name == identifier(key):
+                    return g
+        raise FmuError(
+            "no such variable in the FMU", block=self.name, fmu=self.archive.label, parameter=key,
+            hint="start_values takes variable names from modelDescription.xml or port/parameter names",
+        )
+
+    def _values(self, key: str, value: Any, width: int) -> np.ndarray:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+        if arr.size == 1 and width > 1:
+            arr = np.full(width, arr[0])
+        if arr.size != width:
+            raise FmuError("value has the wrong size", block=self.name, fmu=self.archive.label, parameter=key,
+                           expected=f"{width} values", found=f"{arr.size} values")
+        return arr
+
+    def run_settings(self, p: Mapping[str, Any]) -> Settings:
+        """Everything set before initialisation: fixed settings, start values, parameters ``p``."""
+        out: Settings = list(self._fixed_settings) + list(self._start_settings)
+        for g in self.parameter_groups:
+            out.append((g, np.asarray(p[g.name], dtype=float).reshape(-1)))
+        return out
+
+    def new_instance(self) -> FmuInstance:
+        return FmuInstance(self.archive, self.kind, self.name)
+
+    @staticmethod
+    def parameter_key(p: Mapping[str, Any]) -> bytes:
+        return b"".join(np.asarray(p[k], dtype=float).tobytes() for k in sorted(p))
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> "FmuBlockBase":
+        # The block is part of the immutable diagram, and Context.copy deep-copies
+        # the diagram with the context: share the block (its instance registry is
+        # keyed by run, so sharing is what keeps instances per run).
+        return self
+
+    def close(self) -> None:
+        """Free every instance this block still holds (normally freed with their runs)."""
+        self._runs.release_all()
+
+    @property
+    def open_instances(self) -> int:
+        """Number of this block's FMU instances not yet freed."""
+        return len(self._runs)
+
+    def port_variables(self) -> dict[str, list[str]]:
+        """Port and parameter names with the model variables behind them."""
+        return {g.name: g.variable_names for g in self.input_groups + self.output_groups + self.parameter_groups}
+
+
+def feedthrough_ports(md: Any, output: VariableGroup, inputs: Sequence[VariableGroup]) -> tuple[str, ...]:
+    """Input ports an output depends on directly (``ModelStructure``; none listed: all)."""
+    unknowns = {u.variable.name: u for u in md.outputs}
+    deps: set[str] = set()
+    for v in output.variables:
+        u = unknowns.get(v.name)
+        if u is None or u.dependencies is None:
+            return tuple(g.name for g in inputs)
+        deps.update(d.name for d in u.dependencies)
+    return tuple(g.name for g in inputs if deps & set(g.variable_names))
+
+
+__all__ = ["FmuBlockBase", "feedthrough_ports"]

@@ -1,0 +1,178 @@
+"""A Model Exchange FMU as a continuous block integrated by blockrc's solver."""
+
+from __future__ import annotations
+
+from typing import Any, Mapping, Optional
+
+import numpy as np
+
+from .base import FmuBlockBase, feedthrough_ports
+from .errors import FmuError
+from .instance import FmuInstance
+from .lifetime import current_run
+from .variables import PortMap
+
+
+class ModelExchangeFmu(FmuBlockBase):
+    """An FMU's Model Exchange interface as a continuous block (FMI 2 and 3).
+
+    Ports
+    -----
+    one input per input group, one output per real output group (see
+    :mod:`~blockrc.fmi.importing.variables`). An output feeds an input through
+    directly when the model description's ``ModelStructure`` says so (no
+    dependency list: all inputs).
+
+    Equations
+    ---------
+    ``x' = f(t, x, u, p)`` and ``y = g(t, x, u, p)``, evaluated by the FMU:
+    every call sets time, continuous states and the inputs it needs, then reads
+    ``getDerivatives`` / ``getContinuousStateDerivatives`` or the outputs. The
+    state ``x`` lives in blockrc's context and is integrated by blockrc's solver
+    (the interpreted path: the block is not symbolic).
+
+    Timing: continuous; state ``x`` of the FMU's ``numberOfContinuousStates``,
+    initial value from the FMU after initialisation (with the constructor's
+    parameters and start values).
+
+    Parameters
+    ----------
+    name : str
+        Block name.
+    fmu : str, Path or FmuArchive
+        The FMU file.
+    parameters, start_values, port_map
+        See :class:`~blockrc.fmi.importing.base.FmuBlockBase`.
+    ignore_event_indicators : bool
+        blockrc's scheduler does not locate zero crossings, so an FMU with event
+        indicators (state events) is refused. ``True`` accepts it anyway and
+        never handles its state events -- only right if they never fire.
+
+    Notes
+    -----
+    Time events are not supported: an FMU announcing one at initialisation
+    raises :class:`~blockrc.errors.FmuError`. ``completedIntegratorStep`` is not
+    called (the solver has no per-step hook); FMUs that need it are not
+    supported. Each run (Simulator) gets its own instance per parameter set,
+    freed with the run; since every call sets the whole input of the model
+    (t, x, u), the instance holds no state of the run besides its parameters.
+    Changing a parameter in the context does not recompute the initial state:
+    set it with ``context.set_continuous_state`` or give ``start_values``.
+    """
+
+    def __init__(
+        self, name: str, fmu: Any, *, parameters: Optional[Mapping[str, Any]] = None,
+        start_values: Optional[Mapping[str, Any]] = None, port_map: Optional[PortMap] = None,
+        ignore_event_indicators: bool = False,
+    ) -> None:
+        super().__init__(name, fmu, "me", parameters=parameters, start_values=start_values, port_map=port_map)
+        md = self.archive.model_description
+        if md.numberOfEventIndicators and not ignore_event_indicators:
+            raise FmuError(
+                "the Model Exchange FMU has event indicators (state events), which blockrc cannot locate yet",
+                block=name, fmu=self.archive.label, found=f"{md.numberOfEventIndicators} event indicator(s)",
+                hint="use the FMU's Co-Simulation interface, or ignore_event_indicators=True if they never fire",
+            )
+        self.n_states = int(md.numberOfContinuousStates)
+        for g in self.input_groups:
+            self.declare_input(g.name, g.width)
+        self._out_vrs: list[int] = []
+        self._out_slices = {}
+        k = 0
+        for g in self.output_groups:
+            self._out_slices[g.name] = slice(k, k + g.width)
+            self._out_vrs += g.value_references
+            k += g.width
+        self._n_out = k
+        probe = self.new_instance()
+        try:
+            probe.initialize(0.0, self.run_settings(self.parameters))
+            x0 = probe.get_states(self.n_states) if self.n_states else np.zeros(0)
+            probe.fail_non_finite("fmi%dGetContinuousStates" % probe.major, x0, "initial state", 0.0)
+        finally:
+            probe.release()
+        if self.n_states:
+            self.declare_continuous_state(x0, self._fmu_derivative)
+        else:
+            from ...framework.sample_time import Continuous
+
+            self.declare_sample_time(Continuous())
+        names = [g.name for g in self.input_groups]
+        for g in self.output_groups:
+            deps = feedthrough_ports(md, g, self.input_groups)
+            self.declare_output(g.name, self._output_callback(g.name, [names.index(d) for d in deps]), width=g.width, depends_on=deps)
+
+    # ------------------------------------------------------------ callbacks
+    def _fmu_derivative(self, t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
+        inst = self._instance(t, p)
+        try:
+            self._sync(inst, t, x.continuous, u, range(len(self.input_groups)))
+            dx = inst.get_derivatives(self.n_states)
+            inst.fail_non_finite(inst.derivatives_function, dx, "state derivative", t)
+        except FmuError:
+            self._forget(inst)
+            raise
+        return dx
+
+    def _output_callback(self, port: str, feed: list[int]) -> Any:
+        sl = self._out_slices[port]
+
+        def output(t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
+            inst = self._instance(t, p)
+            try:
+                self._sync(inst, t, x.continuous, u, feed)
+                cache = inst.cache
+                if cache.get("y_generation") != cache["generation"]:
+                    y = inst.get_real(self._out_vrs, self._n_out)
+                    inst.fail_non_finite(inst.get_real_function, y, "output", t)
+                    cache["y"], cache["y_generation"] = y, cache["generation"]
+            except FmuError:
+                self._forget(inst)
+                raise
+            return inst.cache["y"][sl]
+
+        return output
+
+    # ------------------------------------------------------------ instances
+    def _instance(self, t: float, p: Mapping[str, Any]) -> FmuInstance:
+        owner = current_run()
+        key = (id(owner) if owner is not None else None, self.parameter_key(p))
+        inst = self._runs.get(key)
+        if inst is None:
+            inst = self._runs.add(key, lambda: self._start(t, p), owner)
+            inst.cache = {"generation": 0, "key": key}
+        return inst
+
+    def _start(self, t: float, p: Mapping[str, Any]) -> FmuInstance:
+        inst = self.new_instance()
+        inst.initialize(t, self.run_settings(p))
+        return inst
+
+    def _forget(self, inst: FmuInstance) -> None:
+        self._runs.release(inst.cache["key"])
+
+    def _sync(self, inst: FmuInstance, t: float, x: np.ndarray, u: Any, ports: Any) -> None:
+        """Set time, states and the inputs ``ports`` where they changed."""
+        cache = inst.cache
+        changed = False
+        if cache.get("t") != t:
+            inst.set_time(t)
+            cache["t"] = t
+            changed = True
+        if self.n_states:
+            xb = np.asarray(x, dtype=float).tobytes()
+            if cache.get("x") != xb:
+                inst.set_states(np.asarray(x, dtype=float))
+                cache["x"] = xb
+                changed = True
+        for j in ports:
+            ub = np.asarray(u[j], dtype=float).tobytes()
+            if cache.get(("u", j)) != ub:
+                inst.set_real(self.input_groups[j].value_references, np.asarray(u[j], dtype=float).reshape(-1))
+                cache[("u", j)] = ub
+                changed = True
+        if changed:
+            cache["generation"] += 1
+
+
+__all__ = ["ModelExchangeFmu"]

@@ -1,0 +1,16 @@
+"""The whole Fig. 2 loop as an FMU (no inputs): outputs q, qd, q_ref, tau, e, p."""
+
+from blockrc.paper.case import PaperCase
+from blockrc.paper.runs import build_scheme
+
+FMU_EXPORT = {
+    "units": {"q": "rad", "qd": "rad/s", "q_ref": "rad", "tau": "N.m", "e": "rad", "p": "rad"},
+    "description": "paper Fig. 2: repetitive control of the two-link arm, nominal case",
+    "stop_time": 9.0,
+    "step_size": 0.05,
+}
+
+
+def build(gamma: float = 0.0, seed: int = 0):
+    """``rc_scheme`` of the case file for uncertainty ``gamma`` and ``seed``."""
+    return build_scheme(PaperCase.from_file(), "rc", gamma, seed)

@@ -1,0 +1,22 @@
+"""The Fig. 2 repetitive controller as an FMU: inputs q, qd (2 each), output tau (2).
+
+Everything of ``blockrc.paper.loops.rc_scheme`` except the arm: the B-spline
+generator (ZOH and exact moving averages with delayed reads), the PD
+inverse-dynamics law (16) and the discrete repetitive loop (sampler, internal
+model, FIR H(z)) at the knot span T. Co-Simulation only (delayed reads).
+"""
+
+from blockrc.fmi.export.paper_models import rc_controller
+
+FMU_EXPORT = {
+    "units": {"q": "rad", "qd": "rad/s", "tau": "N.m"},
+    "description": "repetitive controller of paper Fig. 2 (generator, PD inverse dynamics, RC loop)",
+    "output_derivatives": True,
+    "stop_time": 4.5,
+    "step_size": 0.01,
+}
+
+
+def build(gamma: float = 0.0, seed: int = 0):
+    """The controller with its arm model drawn for uncertainty ``gamma`` and ``seed``."""
+    return rc_controller(gamma=gamma, seed=seed)

@@ -1,0 +1,284 @@
+"""Exported FMUs, compiled with gcc and run through FMPy, against blockrc itself."""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import extract, instantiate_fmu, read_model_description
+from fmpy.validation import validate_fmu
+
+from blockrc.errors import FmuError, ParameterError
+from blockrc.cli.main import main
+from blockrc.cli.model_file import load_model
+from blockrc.fmi.export import export_fmu
+from blockrc.fmi.export.validation import ValidationSpec, validate_export
+from blockrc.framework.diagram import DiagramBuilder
+from blockrc.blocks import TransportDelay
+from blockrc.paper.case import PaperCase
+from blockrc.paper.runs import run_case
+from blockrc.simulation.options import SimulationOptions
+from blockrc.systems import steady_state_signal
+
+CASE = PaperCase.from_file()
+
+FMU_RECIPES = Path(__file__).resolve().parents[2] / "fmus"
+
+#: name -> (recipe file, FMI version, type)
+EXPORTS = {
+    "arm_me_fmi2": ("arm.py", 2, "me"),
+    "arm_cs_fmi2": ("arm.py", 2, "cs"),
+    "arm_me_fmi3": ("arm.py", 3, "me"),
+    "arm_cs_fmi3": ("arm.py", 3, "cs"),
+    "rc_controller_cs_fmi2": ("rc_controller.py", 2, "cs"),
+    "rc_controller_cs_fmi3": ("rc_controller.py", 3, "cs"),
+    "closed_loop_cs_fmi3": ("closed_loop.py", 3, "cs"),
+}
+
+
+@pytest.fixture(scope="session")
+def exported_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """All seven FMUs, built without the built-in checks (the tests run them).
+
+    ``arm_cs_fmi2`` goes through the ``blockrc export`` command line.
+    """
+    out = tmp_path_factory.mktemp("fmus")
+    paths = {}
+    for name, (recipe, version, kind) in EXPORTS.items():
+        path = out / f"{name}.fmu"
+        if name == "arm_cs_fmi2":
+            code = main(["export", str(FMU_RECIPES / recipe), "--fmi-version", "2", "--fmi-type", "cs",
+                         "-o", str(path), "--no-validate"])
+            assert code == 0
+        else:
+            model = load_model(FMU_RECIPES / recipe)
+            export_fmu(model.build({}), path, version, kind, validate=False, **model.module.FMU_EXPORT)
+        paths[name] = path
+    return paths
+
+
+def recipe(name: str):  # noqa: ANN201 - the loaded model file
+    """The model file of an export."""
+    return load_model(FMU_RECIPES / EXPORTS[name][0])
+
+
+@pytest.fixture(scope="module")
+def native_rc_errors() -> np.ndarray:
+    run, _ = run_case(PaperCase.from_file(), "rc", 0.0, 0)
+    return np.array(run.metrics.via_error_per_cycle)
+
+
+@pytest.mark.parametrize("name", list(EXPORTS))
+def test_fmpy_validate_and_fmu_manipulation_toolbox_are_clean(exported_fmus: dict[str, Path], name: str) -> None:
+    path = exported_fmus[name]
+    assert validate_fmu(str(path)) == []
+    proc = subprocess.run([shutil.which("fmutool") or "fmutool", "-input", str(path), "-check"],
+                          capture_output=True, text=True)
+    text = proc.stdout + proc.stderr
+    assert proc.returncode == 0, text
+    assert "No semantic error" in text and "does not validate" not in text
+
+
+@pytest.mark.parametrize("name", ["arm_me_fmi2", "arm_me_fmi3", "arm_cs_fmi2", "arm_cs_fmi3"])
+def test_arm_fmu_matches_native_arm_under_the_same_torque(exported_fmus: dict[str, Path], name: str) -> None:
+    model = recipe(name)
+    kind = EXPORTS[name][2]
+    spec = ValidationSpec(stop_time=2.0, step_size=0.01, me_tolerance=1e-8, cs_tolerance=1e-8)
+    checks = validate_export(exported_fmus[name], model.build({}), EXPORTS[name][1], kind, spec, SimulationOptions())
+    assert checks["fmpy_validate"] == "no problems"
+    assert checks["max_scaled_error"] <= 1e-8
+    if kind == "cs":
+        assert checks["state_restore"] == "exact"
+
+
+def test_arm_parameters_are_tunable_with_units(exported_fmus: dict[str, Path]) -> None:
+    md = read_model_description(str(exported_fmus["arm_cs_fmi3"]))
+    params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
+    assert set(params) == {"J[1]", "J[2]", "d[1]", "d[2]", "m[1]", "m[2]", "lc[1]", "lc[2]", "l[1]", "l[2]", "g0"}
+    assert all(v.variability == "tunable" for v in params.values())
+    assert params["J[1]"].unit == "kg.m2" and params["g0"].unit == "m/s2"
+    # no gravity: the arm at rest stays at rest; with gravity it falls
+    rest = fmpy.simulate_fmu(str(exported_fmus["arm_cs_fmi3"]), stop_time=0.5, output_interval=0.1,
+                             start_values={"g0": 0.0})
+    fall = fmpy.simulate_fmu(str(exported_fmus["arm_cs_fmi3"]), stop_time=0.5, output_interval=0.1)
+    assert np.allclose(rest["q[1]"], 0.1, atol=1e-12)
+    assert abs(fall["q[1]"][-1] - 0.1) > 1e-2
+
+
+def test_model_structure_lists_real_dependencies(exported_fmus: dict[str, Path]) -> None:
+    md = read_model_description(str(exported_fmus["rc_controller_cs_fmi2"]))
+    names = {v.valueReference: v.name for v in md.modelVariables}
+    deps = {u.variable.name: sorted(d.name for d in (u.dependencies or [])) for u in md.outputs}
+    assert deps["tau[1]"] == ["q[1]", "q[2]", "qd[1]", "qd[2]"]  # the PD law feeds q, qd through
+    assert deps["e[1]"] == [] and deps["p[1]"] == []  # held: no direct feedthrough
+    assert names  # value references are listed
+    arm = read_model_description(str(exported_fmus["arm_me_fmi2"]))
+    der = {u.variable.name: sorted(d.name for d in (u.dependencies or [])) for u in arm.derivatives}
+    assert der["der(arm.x[1])"] == ["arm.x[3]"]  # q1' = qd1 only
+    assert "tau[1]" in der["der(arm.x[3])"]
+
+
+def _master(arm_path: Path, ctl_path: Path, step: float, with_derivatives: bool) -> np.ndarray:
+    """Gauss-Seidel co-simulation of the RC controller FMU around the arm FMU.
+
+    Every step: read q, qd from the arm (no feedthrough), give them to the
+    controller (with their time derivatives, FMI 2 input derivatives), read tau
+    (and d tau / dt), give it to the arm, step both. Returns q at every knot.
+    """
+    fmus = []
+    for path in (arm_path, ctl_path):
+        md = read_model_description(str(path))
+        fmu = instantiate_fmu(extract(str(path)), md, fmi_type="CoSimulation")
+        fmus.append((fmu, {v.name: v.valueReference for v in md.modelVariables}, md.fmiVersion.startswith("3")))
+    (arm, avr, v3), (ctl, cvr, _) = fmus
+    hold = CASE.hold_sequence(CASE.fir_control_points)
+    T = CASE.knot_span_s
+    x0 = list(steady_state_signal(hold, CASE.degree, 0, T)(0.0)) + list(steady_state_signal(hold, CASE.degree, 1, T)(0.0))
+    for fmu in (arm, ctl):
+        if v3:
+            fmu.enterInitializationMode(startTime=0.0)
+        else:
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+    set_real = (lambda f: f.setFloat64) if v3 else (lambda f: f.setReal)
+    set_real(arm)([avr[f"arm.x[{i}]"] for i in range(1, 5)], x0)
+    for fmu in (arm, ctl):
+        fmu.exitInitializationMode()
+    names = ["q[1]", "q[2]", "qd[1]", "qd[2]"]
+
+    def vrs(table: dict[str, int], keys: list[str]) -> ctypes.Array:
+        return (ctypes.c_uint32 * len(keys))(*[table[k] for k in keys])
+
+    a_out, c_in, a_tau, c_tau = vrs(avr, names), vrs(cvr, names), vrs(avr, ["tau[1]", "tau[2]"]), vrs(cvr, ["tau[1]", "tau[2]"])
+    y, dy = (ctypes.c_double * 4)(), (ctypes.c_double * 4)()
+    tau, dtau = (ctypes.c_double * 2)(), (ctypes.c_double * 2)()
+    one4, one2 = (ctypes.c_int32 * 4)(1, 1, 1, 1), (ctypes.c_int32 * 2)(1, 1)
+    if v3:
+        get_a = lambda: arm.fmi3GetFloat64(arm.component, a_out, 4, y, 4)  # noqa: E731
+        put_c = lambda: ctl.fmi3SetFloat64(ctl.component, c_in, 4, y, 4)  # noqa: E731
+        get_c = lambda: ctl.fmi3GetFloat64(ctl.component, c_tau, 2, tau, 2)  # noqa: E731
+        put_a = lambda: arm.fmi3SetFloat64(arm.component, a_tau, 2, tau, 2)  # noqa: E731
+        step_both = lambda t: (ctl.doStep(t, step), arm.doStep(t, step))  # noqa: E731
+    else:
+        get_a = lambda: arm.fmi2GetReal(arm.component, a_out, 4, y)  # noqa: E731
+        put_c = lambda: ctl.fmi2SetReal(ctl.component, c_in, 4, y)  # noqa: E731
+        get_c = lambda: ctl.fmi2GetReal(ctl.component, c_tau, 2, tau)  # noqa: E731
+        put_a = lambda: arm.fmi2SetReal(arm.component, a_tau, 2, tau)  # noqa: E731
+        step_both = lambda t: (ctl.fmi2DoStep(ctl.component, t, step, 1), arm.fmi2DoStep(arm.component, t, step, 1))  # noqa: E731
+    n = int(round(CASE.cycles * CASE.period_s / step))
+    per_knot = int(round(T / step))
+    knots = []
+    for k in range(n + 1):
+        t = k * step
+        get_a()
+        if k % per_knot == 0:
+            knots.append([y[0], y[1]])
+        if k == n:
+            break
+        put_c()
+        if with_derivatives:
+            arm.fmi2GetRealOutputDerivatives(arm.component, a_out, 4, one4, dy)
+            ctl.fmi2SetRealInputDerivatives(ctl.component, c_in, 4, one4, dy)
+        get_c()
+        put_a()
+        if with_derivatives:
+            ctl.fmi2GetRealOutputDerivatives(ctl.component, c_tau, 2, one2, dtau)
+            arm.fmi2SetRealInputDerivatives(arm.component, a_tau, 2, one2, dtau)
+        step_both(t)
+    for fmu in (arm, ctl):
+        fmu.terminate()
+        fmu.freeInstance()
+    q = np.array(knots)
+    N = CASE.n_points
+    return np.array([np.max(np.abs(CASE.via_points.T - q[c * N:(c + 1) * N])) for c in range(CASE.cycles)])
+
+
+def test_rc_controller_fmu_around_arm_fmu_gives_the_paper_via_point_errors(
+    exported_fmus: dict[str, Path], native_rc_errors: np.ndarray
+) -> None:
+    """FMI 2 with first-order input/output derivatives: coupling error O(h^2)."""
+    errors = _master(exported_fmus["arm_cs_fmi2"], exported_fmus["rc_controller_cs_fmi2"], 1e-3, True)
+    assert native_rc_errors[-1] < 1e-7 < native_rc_errors[0]  # the learning works natively
+    assert np.max(np.abs(errors - native_rc_errors)) < 1e-6
+
+
+def _rc_loop_with_sampled_torque(step: float):  # noqa: ANN202 - a Diagram
+    """blockrc's Fig. 2 loop with the torque sampled and held every ``step`` seconds:
+    exactly what a co-simulation with inputs held over each step computes."""
+    from blockrc.blocks import ZeroOrderHold
+    from blockrc.robots.blocks import InverseDynamicsController, TwoLinkArm
+    from blockrc.systems import bspline_generator
+    from blockrc.systems.repetitive_control import repetitive_control
+
+    hold = CASE.hold_sequence(CASE.fir_control_points)
+    T = CASE.knot_span_s
+    b = DiagramBuilder("arm_loop")
+    gen = b.add(bspline_generator("generator", CASE.degree, T, 2, hold, max_derivative=2))
+    ctrl = b.add(InverseDynamicsController("controller", CASE.plant.with_uncertainty(0.0, 0), "pd"))
+    arm = b.add(TwoLinkArm("arm", CASE.plant, steady_state_signal(hold, CASE.degree, 0, T)(0.0),
+                           steady_state_signal(hold, CASE.degree, 1, T)(0.0)))
+    zoh = b.add(ZeroOrderHold("communication", step, width=2))
+    for port in ("q", "qd", "qdd"):
+        b.connect(gen.output(port), ctrl.input(f"{port}_ref"))
+    b.connect(arm.output("q"), ctrl.input("q"))
+    b.connect(arm.output("qd"), ctrl.input("qd"))
+    b.connect(ctrl.output("tau"), zoh.input("u"))
+    b.connect(zoh.output("y"), arm.input("tau"))
+    b.export_input(gen.input("p"), "p")
+    b.export_output(arm.output("q"), "q")
+    return repetitive_control("rc_sampled", b.build(), CASE.via_points, T, CASE.degree, CASE.fir_r, kp=CASE.kp,
+                              enable_at_s=(CASE.rc_on_cycle - 1) * CASE.period_s)
+
+
+def test_fmi3_pair_equals_blockrc_with_the_torque_held_per_step(exported_fmus: dict[str, Path]) -> None:
+    """FMI 3 CS has no input derivatives: inputs are held over a communication step,
+    an O(h) coupling error; blockrc with the same sample-and-hold gives the same run."""
+    from blockrc.paper.metrics import measure
+    from blockrc.simulation import simulate
+
+    step = 1e-2
+    errors = _master(exported_fmus["arm_cs_fmi3"], exported_fmus["rc_controller_cs_fmi3"], step, False)
+    sampled = simulate(_rc_loop_with_sampled_torque(step), CASE.cycles * CASE.period_s)
+    reference = np.array(measure(sampled, CASE).via_error_per_cycle)
+    assert np.max(np.abs(errors - reference)) < 1e-6
+
+
+def test_closed_loop_fmu_gives_the_paper_via_point_errors(
+    exported_fmus: dict[str, Path], native_rc_errors: np.ndarray
+) -> None:
+    """The whole loop in one FMU, stepped once per knot span (doStep lands on the ticks)."""
+    path = exported_fmus["closed_loop_cs_fmi3"]
+    T = CASE.knot_span_s
+    res = fmpy.simulate_fmu(str(path), stop_time=CASE.cycles * CASE.period_s, output_interval=T,
+                            output=["q[1]", "q[2]"])
+    q = np.column_stack([res["q[1]"], res["q[2]"]])
+    N = CASE.n_points
+    errors = np.array([np.max(np.abs(CASE.via_points.T - q[c * N:(c + 1) * N])) for c in range(CASE.cycles)])
+    assert np.max(np.abs(errors - native_rc_errors)) < 1e-8
+
+
+def test_model_exchange_refuses_delayed_reads(tmp_path: Path) -> None:
+    b = DiagramBuilder("delayed")
+    d = b.add(TransportDelay("lag", 0.1, width=1))
+    b.export_input(d.input("u"), "u")
+    b.export_output(d.output("y"), "y")
+    with pytest.raises(FmuError, match="Model Exchange cannot carry delayed reads") as info:
+        export_fmu(b.build(), tmp_path / "x.fmu", 2, "me")
+    assert "delayed/lag" in str(info.value) and "fmi_type='cs'" in str(info.value)
+    assert not (tmp_path / "x.fmu").exists()
+
+
+def test_bad_arguments_are_named(tmp_path: Path) -> None:
+    diagram = recipe("arm_me_fmi2").build({})
+    with pytest.raises(ParameterError, match="must end in .fmu"):
+        export_fmu(diagram, tmp_path / "arm.zip")
+    with pytest.raises(ParameterError, match="unsupported FMI version"):
+        export_fmu(diagram, tmp_path / "arm.fmu", fmi_version=1)
+    with pytest.raises(ParameterError, match="no such parameter") as info:
+        export_fmu(diagram, tmp_path / "arm.fmu", parameters=["arm.mass"])
+    assert "arm_model/arm" in str(info.value)

@@ -1,0 +1,94 @@
+"""FMU failures during a run: a named FmuError, the instance freed, partial results kept."""
+
+from __future__ import annotations
+
+import gc
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from blockrc import Constant, DiagramBuilder, simulate
+from blockrc.errors import FmuError, SimulationError
+from blockrc.fmi.importing import FmuRunError, fmu_block, live_instances
+
+
+def _fixtures():
+    name = "blockrc_test_lag_fmus"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / "fixtures" / "lag_fmus.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+@pytest.fixture(scope="session")
+def fmus():
+    return _fixtures().build_lag_fmus()
+
+
+T_FAULT = 0.2
+H = 0.01
+CASES = {  # fault -> (parameters, message, status label)
+    "error": ({"fail_time": T_FAULT}, "returned fmi{v}Error from", "fmi{v}Error (3)"),
+    "fatal": ({"fail_time": T_FAULT, "fail_status": 4}, "returned fmi{v}Fatal from", "fmi{v}Fatal (4)"),
+    "nan": ({"nan_time": T_FAULT}, "returned a non-finite", "fmi{v}OK with NaN/inf values"),
+}
+FUNCTIONS = {  # (version, kind, fault) -> FMI function named in the error
+    (2, "me", "error"): "fmi2GetDerivatives", (2, "me", "nan"): "fmi2GetDerivatives",
+    (3, "me", "error"): "fmi3GetContinuousStateDerivatives", (3, "me", "nan"): "fmi3GetContinuousStateDerivatives",
+    (2, "cs", "error"): "fmi2DoStep", (2, "cs", "nan"): "fmi2GetReal",
+    (3, "cs", "error"): "fmi3DoStep", (3, "cs", "nan"): "fmi3GetFloat64",
+}
+
+
+def run(path, kind, parameters):
+    extra = {"communication_period_s": H} if kind == "cs" else {}
+    b = DiagramBuilder("faulty")
+    c = b.add(Constant("u", [1.0, 1.0]))
+    p = b.add(fmu_block("plant", path, kind, parameters=parameters, **extra))
+    b.connect(c.output("y"), p.input("u"))
+    b.export_output(p.output("y"), "y")
+    return simulate(b.build(), 0.4, max_interval_s=0.05)
+
+
+@pytest.mark.parametrize("fault", sorted(CASES))
+@pytest.mark.parametrize("kind", ["me", "cs"])
+@pytest.mark.parametrize("version", [2, 3])
+def test_fault_is_named_freed_and_keeps_partial_results(fmus, version, kind, fault):
+    parameters, message, status = CASES[fault]
+    with pytest.raises(FmuError, match=message.format(v=version)) as info:
+        run(fmus[f"lag_fmi{version}"], kind, parameters)
+    err = info.value
+    assert isinstance(err, FmuRunError) and isinstance(err, SimulationError)
+    ctx = err.context
+    assert ctx["block"] == "faulty/plant"  # the full block path
+    assert ctx["fmu"] == f"lag_fmi{version}.fmu"
+    assert ctx["status"] == status.format(v=version)
+    assert ctx["function"] == FUNCTIONS[(version, kind, "nan" if fault == "nan" else "error")]
+    # the simulation time of the failure: within one step/interval of the injected time
+    assert T_FAULT - H - 1e-12 <= float(ctx["time"]) <= T_FAULT + 0.05, ctx["time"]
+    if fault != "nan":
+        assert "injected failure" in ctx["log"]  # the FMU's own log message is kept
+    # the results up to the failure come with the error
+    partial = err.partial_result
+    assert partial is not None and len(partial.time) > 0
+    assert T_FAULT - 0.05 - 1e-9 <= partial.time[-1] <= T_FAULT
+    # the last recorded value: ME the state there, CS the output held from the hit before
+    t_value = partial.time[-1] if kind == "me" else partial.time[-1] - H
+    expected = 1 - np.exp(-t_value / np.array([0.5, 2.0]))
+    np.testing.assert_allclose(np.asarray(partial.sample("y", partial.time[-1])).reshape(-1), expected, atol=1e-6)
+    gc.collect()
+    assert live_instances() == 0  # freed (fatal: abandoned, no further FMI call)
+
+
+def test_error_message_reads_well(fmus):
+    with pytest.raises(FmuError) as info:
+        run(fmus["lag_fmi2"], "cs", {"fail_time": T_FAULT})
+    text = str(info.value)
+    for part in ("the FMU returned fmi2Error from fmi2DoStep", "block: faulty/plant", "fmu: lag_fmi2.fmu", "status: fmi2Error (3)",
+                 "time: 0.19", "step: doStep from 0.19 s to 0.2 s", "instance was freed"):
+        assert part in text, text
