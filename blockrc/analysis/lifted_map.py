@@ -34,10 +34,9 @@ cycle already act within the same cycle); ``||Phi||_2 < 1`` means the
 via-point error vector decreases monotonically in the 2-norm from cycle to
 cycle in this view.
 
-**Rate.** The *simulated rate* is the geometric mean of the ratios of
-successive per-cycle via-point errors ``v_n`` (max over the cycle's via-points
-and both joints): ``(v_b / v_a)^(1 / (b - a))``. For cycles far enough from the
-start of learning it tends to ``rho(M)``, the *predicted rate*.
+**Rate.** ``rho(M)`` is the limit, as the cycles go to infinity, of the ratio
+of successive per-cycle via-point errors; :mod:`.convergence` defines the
+finite-window rates that are compared with simulation.
 """
 
 from __future__ import annotations
@@ -212,7 +211,6 @@ def lifted_map(
     problem = OrbitProblem(span, case.via_points, taps)
     x_guess = np.concatenate([case.via_points[:, 0], np.zeros(2)])
     orbit = problem.converged_orbit(x_guess)
-    lag = (d + 1) // 2
     delay = rc_timing(n, d, r).correction_delay
     y_len = max(n, 2 * r)
     steps = []

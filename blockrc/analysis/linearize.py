@@ -35,7 +35,9 @@ diagrams (continuous states *and* periodic blocks: their lifted map needs the
 integrator's sensitivities over each interval), diagrams with delayed inputs
 (transport delays, moving averages: infinite-dimensional), and non-symbolic
 blocks. Inputs of a discrete diagram that change inside a hyperperiod are not
-modelled (they are held).
+modelled (they are held). The operating-point values of held outputs are the
+outputs the periodic blocks compute at ``t0`` from the context's states (they
+matter only for blocks that do not hit at ``t0`` and are nonlinear).
 """
 
 from __future__ import annotations
