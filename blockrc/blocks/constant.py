@@ -4,8 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..framework.block import LeafBlock, as_vector
+from ..framework.block import LeafBlock
 from ..framework.sample_time import Constant as ConstantTime
+from ._checks import real_vector
 
 
 class Constant(LeafBlock):
@@ -26,12 +27,12 @@ class Constant(LeafBlock):
     name : str
         Block name.
     value : float or array_like
-        The output value (scalar or vector).
+        The output value (finite scalar or non-empty vector).
     """
 
     def __init__(self, name: str, value: Any) -> None:
         super().__init__(name)
-        v = as_vector(value, "value", name)
+        v = real_vector(value, name, "value")
         self.declare_parameter("value", v)
         self.declare_output("y", lambda t, x, u, p: p["value"], width=v.size, depends_on=())
         self.declare_sample_time(ConstantTime())

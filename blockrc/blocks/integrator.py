@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..framework.block import LeafBlock, as_vector
+from ..framework.block import LeafBlock
+from ._checks import real_vector
 
 
 class Integrator(LeafBlock):
@@ -26,12 +27,12 @@ class Integrator(LeafBlock):
     name : str
         Block name.
     x0 : float or array_like
-        Initial state; its length sets the width. Default 0.
+        Initial state (finite); its length sets the width. Default 0.
     """
 
     def __init__(self, name: str, x0: Any = 0.0) -> None:
         super().__init__(name)
-        x0 = as_vector(x0, "x0", name)
+        x0 = real_vector(x0, name, "x0")
         self.declare_input("u", x0.size)
         self.declare_continuous_state(x0, lambda t, x, u, p: u[0])
         self.declare_output("y", lambda t, x, u, p: x.continuous, width=x0.size, depends_on=())

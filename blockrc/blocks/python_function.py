@@ -84,6 +84,14 @@ class PythonFunction(LeafBlock):
         ``function`` is not callable or does not accept the declared arguments,
         a width is not a positive integer, ``feedthrough`` names an unknown
         port, or a parameter is not numeric.
+    DiagramError
+        A port or parameter name is not an identifier.
+    SampleTimeError
+        ``period_s`` is not positive or ``offset_s`` is outside ``[0, period_s)``.
+    BlockDefinitionError
+        During a run: ``f`` returned a result of the wrong shape or kind (the
+        error names the block path, port, time, expected and found), or ``f``
+        raised (the original exception is the ``__cause__``).
 
     Examples
     --------
@@ -125,6 +133,11 @@ class PythonFunction(LeafBlock):
         for port, width in in_ports.items():
             self.declare_input(port, width)
         if period_s is None:
+            if not (isinstance(offset_s, numbers.Real) and offset_s == 0):
+                raise ParameterError(
+                    "offset_s needs period_s", block=name, parameter="offset_s",
+                    expected="0 for a continuous block, or give period_s", found=repr(offset_s)[:80],
+                )
             self.declare_sample_time(Continuous())
         else:
             self.declare_periodic_update(period_s, offset_s)

@@ -45,7 +45,13 @@ class Selector(LeafBlock):
     def __init__(self, name: str, indices: Union[int, Sequence[int]], width: Optional[int] = None) -> None:
         super().__init__(name)
         width = check_optional_width(width, name)
-        items = [indices] if isinstance(indices, numbers.Integral) else list(indices)
+        try:
+            items = [indices] if isinstance(indices, numbers.Integral) else list(indices)
+        except TypeError as exc:
+            raise ParameterError(
+                "indices must be an int or a list of ints", block=name, parameter="indices",
+                expected="ints >= 0 (0-based)", found=repr(indices)[:80],
+            ) from exc
         if not items or any(isinstance(i, bool) or not isinstance(i, numbers.Integral) or i < 0 for i in items):
             raise ParameterError(
                 "indices must be a non-empty list of non-negative integers", block=name, parameter="indices",

@@ -40,7 +40,13 @@ def test_constant_feeds_a_matrix_gain():
 
 @pytest.mark.parametrize(
     "value, message",
-    [("high", r"(?s)value must be numeric.*block: c"), ([[1.0, 2.0]], r"(?s)value must be a scalar or a vector.*shape \(1, 2\)")],
+    [
+        ("high", r"(?s)value must be numeric.*block: c"),
+        ([[1.0, 2.0]], r"(?s)value must be a scalar or a vector.*shape \(1, 2\)"),
+        (None, r"(?s)value must be finite"),
+        (float("nan"), r"(?s)value must be finite"),
+        ([], r"(?s)value must not be empty"),
+    ],
 )
 def test_constant_rejects_bad_values(value, message):
     with pytest.raises(ParameterError, match=message):

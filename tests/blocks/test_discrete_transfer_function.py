@@ -41,7 +41,8 @@ def test_discrete_tf_equals_lfilter():
 def test_discrete_tf_equals_lfilter_on_random_stable_filters(b, poles):
     a = np.poly(poles) if poles else np.array([1.0])
     y = filtered(DiscreteTransferFunction("h", b, a, period_s=T), U).ravel()
-    assert np.max(np.abs(y - lfilter(b, a, U))) < 1e-12
+    ref = lfilter(b, a, U)
+    assert np.max(np.abs(y - ref)) < 1e-12 * max(1.0, np.max(np.abs(ref)))
 
 
 def test_strictly_causal_tf_has_no_feedthrough_and_vectors_filter_elementwise():

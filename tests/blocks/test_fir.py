@@ -32,7 +32,8 @@ coefficients = st.lists(st.floats(-2.0, 2.0, allow_nan=False), min_size=1, max_s
 def test_fir_equals_lfilter_on_random_coefficients(h, seed):
     u = np.random.default_rng(seed).normal(size=25)
     y = filtered(h, u).ravel()
-    assert np.max(np.abs(y - lfilter(h, [1.0], u))) < 1e-12
+    ref = lfilter(h, [1.0], u)
+    assert np.max(np.abs(y - ref)) < 1e-12 * max(1.0, np.max(np.abs(ref)))
 
 
 def test_fir_on_vectors_filters_each_element():

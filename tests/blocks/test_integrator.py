@@ -38,7 +38,13 @@ def test_integrator_has_no_feedthrough():
 
 @pytest.mark.parametrize(
     "x0, message",
-    [("zero", r"(?s)x0 must be numeric.*block: i"), ([[0.0, 1.0]], r"(?s)x0 must be a scalar or a vector.*shape \(1, 2\)")],
+    [
+        ("zero", r"(?s)x0 must be numeric.*block: i"),
+        ([[0.0, 1.0]], r"(?s)x0 must be a scalar or a vector.*shape \(1, 2\)"),
+        ([0.0, float("inf")], r"(?s)x0 must be finite"),
+        (None, r"(?s)x0 must be finite"),
+        ([], r"(?s)x0 must not be empty"),
+    ],
 )
 def test_integrator_rejects_bad_initial_states(x0, message):
     with pytest.raises(ParameterError, match=message):

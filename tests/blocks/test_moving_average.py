@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from blockrc import DiagramBuilder, MovingAverage, Sine, Step
+from blockrc import DiagramBuilder, MovingAverage, SequenceSource, Sine, Step
 from blockrc.errors import ParameterError
 
-from .conftest import run_both_paths
+from .conftest import at_hits, run_both_paths
 
 W, T = 2.0, 0.4
 
@@ -68,3 +68,26 @@ def test_initial_history_mean_is_split_at_breakpoints():
 def test_moving_average_rejects_bad_arguments(window, kwargs, message):
     with pytest.raises(ParameterError, match=message):
         MovingAverage("ma", window, **kwargs)
+
+
+def test_moving_averages_of_a_staircase_are_b_spline_weights_at_the_hits():
+    # u: a staircase of period T (a degree-0 spline). Each window-T average raises the spline degree by
+    # one (paper Sec. 2.1); at the hits t_k: u_{k-1}, then the quadratic B-spline weights (1/2, 1/2),
+    # then the cubic ones (1/6, 4/6, 1/6)
+    Tw, n = 0.1, 12
+    u = np.random.default_rng(5).normal(size=n)
+    b = DiagramBuilder("top")
+    src = b.add(SequenceSource("src", u, Tw, cyclic=False))
+    m1 = b.add(MovingAverage("m1", Tw))
+    m2 = b.add(MovingAverage("m2", Tw))
+    m3 = b.add(MovingAverage("m3", Tw))
+    b.connect(src.output("y"), m1.input("u"))
+    b.connect(m1.output("y"), m2.input("u"))
+    b.connect(m2.output("y"), m3.input("u"))
+    r = run_both_paths(b.build(), Tw * (n - 1))
+    padded = np.concatenate((np.zeros(3), u))  # u_j = 0 for j < 0
+    k = np.arange(n) + 3
+    assert np.max(np.abs(at_hits(r, "m1.y", Tw, n).ravel() - padded[k - 1])) < 1e-10
+    assert np.max(np.abs(at_hits(r, "m2.y", Tw, n).ravel() - (padded[k - 2] + padded[k - 1]) / 2)) < 1e-10
+    cubic = (padded[k - 3] + 4 * padded[k - 2] + padded[k - 1]) / 6
+    assert np.max(np.abs(at_hits(r, "m3.y", Tw, n).ravel() - cubic)) < 1e-10

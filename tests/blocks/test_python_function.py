@@ -10,7 +10,7 @@ from blockrc import (
     Sine, StateSpace, Step, Sum, TransferFunction, TransportDelay, simulate,
 )
 from blockrc.errors import (
-    AlgebraicLoopError, BlockDefinitionError, NonFiniteValueError, ParameterError, SampleTimeError, SimulationError,
+    AlgebraicLoopError, BlockDefinitionError, DiagramError, NonFiniteValueError, ParameterError, SampleTimeError, SimulationError,
 )
 
 from .conftest import TIGHT, at_hits, hit_times, run_both_paths
@@ -246,11 +246,21 @@ def test_a_wrong_result_in_a_subsystem_names_the_full_path():
         (lambda t, u: u, dict(parameters=[1.0]), ParameterError, r"(?s)parameters must be a dict.*found: list"),
         (lambda t, u: u, dict(period_s=0.0), SampleTimeError, r"(?s)sample period must be positive"),
         (lambda t, u: u, dict(period_s=0.1, offset_s=0.2), SampleTimeError, r"(?s)offset must lie in \[0, period\)"),
+        (lambda t, u: u, dict(offset_s=0.2), ParameterError, r"(?s)offset_s needs period_s.*found: 0.2"),
     ],
 )
 def test_python_function_rejects_bad_arguments(function, kwargs, error, message):
     with pytest.raises(error, match=message):
         PythonFunction("f", function, **kwargs)
+
+
+def test_python_function_rejects_bad_names():
+    with pytest.raises(DiagramError, match=r"(?s)invalid parameter name.*found: '1k'"):
+        PythonFunction("f", lambda t, u, **p: u, parameters={"1k": 1.0})
+    with pytest.raises(DiagramError, match=r"(?s)invalid port name.*found: 'a b'"):
+        PythonFunction("f", lambda t, u: u, inputs={"a b": 1})
+    with pytest.raises(DiagramError, match=r"(?s)invalid block name"):
+        PythonFunction("f/g", lambda t, u: u)
 
 
 def test_builtins_without_a_signature_are_accepted():

@@ -36,6 +36,8 @@ def test_selector_index_beyond_an_inferred_width_is_an_error():
         ([], {}, r"(?s)non-empty list"),
         ([0.5], {}, r"(?s)non-empty list of non-negative integers"),
         ([True], {}, r"(?s)non-negative integers"),
+        (None, {}, r"(?s)indices must be an int or a list of ints.*found: None"),
+        (1.5, {}, r"(?s)indices must be an int or a list of ints"),
     ],
 )
 def test_selector_rejects_bad_indices(indices, kwargs, message):
