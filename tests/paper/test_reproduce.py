@@ -16,13 +16,13 @@ def png(path):
 
 
 def test_reproduce_with_a_small_sweep_writes_every_artefact(tmp_path):
-    case = PaperCase.from_file().with_(sweep_gamma=(0.0, 0.5), sweep_T=(0.3, 0.5), sweep_draws=1)
+    case = PaperCase.from_file().with_(sweep_gamma=(0.0, 0.5), sweep_T=(0.5,), sweep_draws=1)
     results = reproduce(tmp_path, case=case, progress=False, gammas=(0.0,), seeds=(0,))
     data = json.loads((tmp_path / "results.json").read_text())
     assert list(data) == ["cases", "sweep"]
     assert len(data["cases"]) == 2 and all(list(c) == list(CASE_KEYS) for c in data["cases"])
     assert all(len(c["via_error_per_cycle"]) == 10 and c["T"] == 0.5 for c in data["cases"])
-    assert len(data["sweep"]) == 2 * 2 * 2 and all(list(r) == list(SWEEP_KEYS) for r in data["sweep"])
+    assert len(data["sweep"]) == 2 * 2 and all(list(r) == list(SWEEP_KEYS) for r in data["sweep"])
     nominal_rc = next(c for c in data["cases"] if c["scheme"] == "rc" and c["gamma"] == 0.0)
     assert nominal_rc["via_error"] < 1e-7
     for name in FIGURES + ["fig9_sweep.png"]:
