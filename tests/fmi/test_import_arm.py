@@ -137,3 +137,35 @@ def test_fig2_model_takes_an_fmu_plant(arm_fmus, tmp_path):
     )
     assert out.returncode == 0, out.stderr
     assert (tmp_path / "results.csv").is_file()
+
+
+def test_source_fmu_is_built_for_this_platform(arm_fmus, tmp_path):
+    """An FMU with sources/ but no binary: refused, or built with FMPy's CMake build."""
+    import zipfile
+
+    path = tmp_path / "arm_me_fmi2_source_only.fmu"
+    with zipfile.ZipFile(arm_fmus["arm_me_fmi2"]) as src, zipfile.ZipFile(path, "w") as dst:
+        for item in src.infolist():
+            if not item.filename.startswith("binaries/"):
+                dst.writestr(item, src.read(item))
+    with pytest.raises(FmuError, match="no binary for this platform") as info:
+        arm_plant_from_fmu(path)
+    assert "build_from_sources=True" in info.value.context["hint"]
+    built = arm_plant_from_fmu(path, "arm", (0.1, 0.2), (0.0, 0.0), build_from_sources=True)
+    reference = arm_plant_from_fmu(arm_fmus["arm_me_fmi2"], "arm", (0.1, 0.2), (0.0, 0.0))
+    with zipfile.ZipFile(path) as zf:
+        assert not any(n.startswith("binaries/") for n in zf.namelist())  # the file is unchanged
+    from blockrc import Constant, DiagramBuilder
+
+    def hanging(arm):
+        b = DiagramBuilder("hanging")
+        tau = b.add(Constant("tau", [0.0, 0.0]))
+        a = b.add(arm)
+        b.connect(tau.output("y"), a.input("tau"))
+        b.export_output(a.output("q"), "q")
+        return b.build()
+
+    q_built = q_at(simulate(hanging(built), 0.3), 0.3)
+    q_ref = q_at(simulate(hanging(reference), 0.3), 0.3)
+    np.testing.assert_allclose(q_built, q_ref, atol=1e-12)
+    assert abs(q_built[0] - 0.1) > 1e-3  # it fell under gravity

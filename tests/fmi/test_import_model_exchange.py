@@ -140,3 +140,27 @@ def test_ignore_event_indicators_runs(fmus):
     block = fmu_block("plant", fmus["lag_fmi2_events"], "me", ignore_event_indicators=True)
     result = simulate(open_loop(block), 1.0, **TIGHT)
     np.testing.assert_allclose(at(result, "y", 1.0), lag_solution(1.0, (1.0, -0.5), (0.5, 2.0), 1.0, (0, 0)), atol=1e-8)
+
+
+def test_direct_feedthrough_follows_the_model_structure(fmus):
+    from blockrc.errors import AlgebraicLoopError
+
+    block = fmu_block("plant", fmus["lag_fmi2_feedthrough"], "me")
+    assert block.output_names == ("y", "w")
+    assert block.outputs[0].depends_on == () and block.outputs[1].depends_on == (0,)  # w = u_1 + x_1
+    b = DiagramBuilder("feedthrough")
+    src = b.add(Constant("u", [1.0, -0.5]))
+    p = b.add(block)
+    b.connect(src.output("y"), p.input("u"))
+    b.export_output(p.output("w"), "w")
+    result = simulate(b.build(), 1.0, **TIGHT)
+    x1 = lag_solution(1.0, (1.0, -0.5), (0.5, 2.0), 1.0, (0, 0))[0]
+    np.testing.assert_allclose(at(result, "w", 1.0), [1.0 + x1], atol=1e-8)
+    # w fed back to u through a gain is an algebraic loop, found at build time
+    b = DiagramBuilder("loop")
+    p = b.add(fmu_block("plant", fmus["lag_fmi2_feedthrough"], "me"))
+    g = b.add(Gain("g", [[0.5], [0.5]]))
+    b.connect(p.output("w"), g.input("u"))
+    b.connect(g.output("y"), p.input("u"))
+    with pytest.raises(AlgebraicLoopError):
+        b.build()

@@ -16,6 +16,8 @@ import os
 import posixpath
 import shutil
 import stat
+import subprocess
+import sys
 import tempfile
 import weakref
 import zipfile
@@ -132,21 +134,36 @@ class FmuArchive:
         """Path inside the zip of the shared library this platform needs."""
         return f"{binary_folder(self.fmi_major)}/{self.model_identifier(kind)}{fmpy.sharedLibraryExtension}"
 
-    def extract_for(self, kind: str) -> str:
-        """Check the binary for ``kind`` on this platform and extract; returns the folder."""
+    def extract_for(self, kind: str, build_from_sources: bool = False) -> str:
+        """Check the binary for ``kind`` on this platform and extract; returns the folder.
+
+        With ``build_from_sources``, a source FMU without a binary for this
+        platform is built in the extracted folder with FMPy's CMake build
+        (``fmpy.build.build_platform_binary``); the FMU file is not changed.
+        """
         if kind not in self.kinds:
             raise FmuError(
                 f"the FMU does not implement {KIND_TITLES.get(kind, kind)}", fmu=self.label,
                 expected=f"one of {[KIND_TITLES[k] for k in self.kinds]}", found=kind,
             )
         member = self.library_member(kind)
-        if member not in self.members:
-            present = sorted({m.split("/")[1] for m in self.members if m.startswith("binaries/") and m.count("/") >= 2})
-            raise FmuError(
-                "the FMU has no binary for this platform", fmu=self.label, expected=member,
-                found=f"binaries for {present}" if present else "no binaries/ folder",
-                hint="rebuild the FMU for this platform (a source FMU can be compiled with fmpy.util.compile_platform_binary)",
-            )
+        built = self._unzip_dir is not None and (Path(self._unzip_dir) / member).is_file()
+        if member not in self.members and not built:
+            has_sources = any(m.startswith("sources/") and m.endswith(".c") for m in self.members)
+            if not (build_from_sources and has_sources):
+                present = sorted({m.split("/")[1] for m in self.members if m.startswith("binaries/") and m.count("/") >= 2})
+                raise FmuError(
+                    "the FMU has no binary for this platform", fmu=self.label, expected=member,
+                    found=f"binaries for {present}" if present else "no binaries/ folder",
+                    hint=("build_from_sources=True builds it from the FMU's sources/" if has_sources
+                          else "rebuild the FMU for this platform"),
+                )
+        folder = self._extract()
+        if not (Path(folder) / member).is_file():
+            self._build(folder, member)
+        return folder
+
+    def _extract(self) -> str:
         if self._unzip_dir is None:
             folder = tempfile.mkdtemp(prefix=f"blockrc_fmu_{self.path.stem[:20]}_")
             weakref.finalize(self, shutil.rmtree, folder, True)
@@ -156,6 +173,17 @@ class FmuArchive:
                 raise FmuError("the FMU could not be extracted", fmu=self.label, found=str(exc)[:300]) from exc
             self._unzip_dir = folder
         return self._unzip_dir
+
+    def _build(self, folder: str, member: str) -> None:
+        """Build the platform binary from ``sources/`` (FMPy + CMake), output captured."""
+        script = "import sys; from fmpy.build import build_platform_binary; build_platform_binary(sys.argv[1])"
+        proc = subprocess.run([sys.executable, "-c", script, folder], capture_output=True, text=True)
+        if proc.returncode or not (Path(folder) / member).is_file():
+            tail = (proc.stderr or proc.stdout).strip().splitlines()[-6:]
+            raise FmuError(
+                "the FMU's sources could not be built for this platform", fmu=self.label, expected=member,
+                found=" | ".join(tail)[:600] or "no binary produced", hint="fmpy.build needs cmake and a C compiler",
+            )
 
     def __deepcopy__(self, memo: dict[int, Any]) -> "FmuArchive":
         return self  # immutable once opened; the extracted folder belongs to this object

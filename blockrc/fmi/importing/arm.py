@@ -21,7 +21,7 @@ ARM_COMMUNICATION_PERIOD_S = 0.001
 def arm_plant_from_fmu(
     path: Any, name: str = "arm", q0: Any = (0.0, 0.0), qd0: Any = (0.0, 0.0), *, kind: Optional[str] = None,
     communication_period_s: Optional[TimeLike] = None, parameters: Optional[Mapping[str, Any]] = None,
-    port_map: Optional[PortMap] = None,
+    port_map: Optional[PortMap] = None, build_from_sources: bool = False,
 ) -> Union[CoSimulationFmu, ModelExchangeFmu]:
     """The two-link arm from an FMU, with the ports of ``TwoLinkArm``.
 
@@ -49,13 +49,15 @@ def arm_plant_from_fmu(
         Co-Simulation step [s]; default 1 ms.
     parameters : mapping, optional
         Arm parameters (``J``, ``d``, ``m``, ``lc``, ``l``, ``g0``) as the FMU names them.
+    port_map, build_from_sources
+        See :class:`~blockrc.fmi.importing.base.FmuBlockBase`.
     """
     archive = open_fmu(path)
     if kind is None:
         stem = archive.path.stem.lower()
         kind = "me" if "_me" in stem and "me" in archive.kinds else ("cs" if "cs" in archive.kinds else "me")
     x0 = np.concatenate([np.asarray(q0, float).reshape(-1), np.asarray(qd0, float).reshape(-1)])
-    probe_kwargs: dict[str, Any] = {"parameters": parameters, "port_map": port_map}
+    probe_kwargs: dict[str, Any] = {"parameters": parameters, "port_map": port_map, "build_from_sources": build_from_sources}
     if kind == "cs":
         probe_kwargs["communication_period_s"] = communication_period_s or ARM_COMMUNICATION_PERIOD_S
     block = fmu_block(name, archive, kind, **probe_kwargs)

@@ -53,16 +53,21 @@ class FmuBlockBase(LeafBlock):
         variable name, set before initialisation.
     port_map : mapping, optional
         ``port -> variable name(s)`` overriding the automatic grouping.
+    build_from_sources : bool
+        Build a missing platform binary from the FMU's ``sources/`` (FMPy's
+        CMake build, in the private extraction folder).
     """
 
     def __init__(
         self, name: str, fmu: Any, kind: str, *, parameters: Optional[Mapping[str, Any]] = None,
         start_values: Optional[Mapping[str, Any]] = None, port_map: Optional[PortMap] = None,
+        build_from_sources: bool = False,
     ) -> None:
         super().__init__(name, symbolic=False)
         self.archive = fmu if isinstance(fmu, FmuArchive) else open_fmu(fmu)
         self.kind = kind
-        self.archive.extract_for(kind)  # fails early: wrong interface, no binary for this platform
+        # fails early: wrong interface, no binary for this platform (or its build failed)
+        self.archive.extract_for(kind, build_from_sources)
         md = self.archive.model_description
         label = self.archive.label
         variables = [v for v in md.modelVariables if getattr(v, "alias", None) is None]
@@ -179,9 +184,9 @@ class FmuBlockBase(LeafBlock):
         return b"".join(np.asarray(p[k], dtype=float).tobytes() for k in sorted(p))
 
     def __deepcopy__(self, memo: dict[int, Any]) -> "FmuBlockBase":
-        # The block is part of the immutable diagram, and Context.copy deep-copies
-        # the diagram with the context: share the block (its instance registry is
-        # keyed by run, so sharing is what keeps instances per run).
+        # The block is part of the immutable diagram: a deep copy of a diagram (or
+        # of anything holding one) shares it. Its instance registry is keyed by
+        # run, so sharing keeps one instance per run.
         return self
 
     def close(self) -> None:

@@ -58,7 +58,7 @@ class CoSimulationFmu(FmuBlockBase):
         the model description's ``DefaultExperiment stepSize``.
     offset_s : float or Fraction
         Offset of the first hit [s].
-    parameters, start_values, port_map
+    parameters, start_values, port_map, build_from_sources
         See :class:`~blockrc.fmi.importing.base.FmuBlockBase`.
 
     Notes
@@ -73,9 +73,12 @@ class CoSimulationFmu(FmuBlockBase):
     def __init__(
         self, name: str, fmu: Any, communication_period_s: Optional[TimeLike] = None, offset_s: TimeLike = 0, *,
         parameters: Optional[Mapping[str, Any]] = None, start_values: Optional[Mapping[str, Any]] = None,
-        port_map: Optional[PortMap] = None,
+        port_map: Optional[PortMap] = None, build_from_sources: bool = False,
     ) -> None:
-        super().__init__(name, fmu, "cs", parameters=parameters, start_values=start_values, port_map=port_map)
+        super().__init__(
+            name, fmu, "cs", parameters=parameters, start_values=start_values, port_map=port_map,
+            build_from_sources=build_from_sources,
+        )
         if communication_period_s is None:
             de = self.archive.model_description.defaultExperiment
             if de is None or de.stepSize is None:

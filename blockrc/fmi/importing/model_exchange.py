@@ -41,7 +41,7 @@ class ModelExchangeFmu(FmuBlockBase):
         Block name.
     fmu : str, Path or FmuArchive
         The FMU file.
-    parameters, start_values, port_map
+    parameters, start_values, port_map, build_from_sources
         See :class:`~blockrc.fmi.importing.base.FmuBlockBase`.
     ignore_event_indicators : bool
         blockrc's scheduler does not locate zero crossings, so an FMU with event
@@ -63,9 +63,12 @@ class ModelExchangeFmu(FmuBlockBase):
     def __init__(
         self, name: str, fmu: Any, *, parameters: Optional[Mapping[str, Any]] = None,
         start_values: Optional[Mapping[str, Any]] = None, port_map: Optional[PortMap] = None,
-        ignore_event_indicators: bool = False,
+        ignore_event_indicators: bool = False, build_from_sources: bool = False,
     ) -> None:
-        super().__init__(name, fmu, "me", parameters=parameters, start_values=start_values, port_map=port_map)
+        super().__init__(
+            name, fmu, "me", parameters=parameters, start_values=start_values, port_map=port_map,
+            build_from_sources=build_from_sources,
+        )
         md = self.archive.model_description
         if md.numberOfEventIndicators and not ignore_event_indicators:
             raise FmuError(
