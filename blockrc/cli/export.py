@@ -48,8 +48,9 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     start = time.perf_counter()
     report = export_fmu(diagram, args.output, args.fmi_version, args.fmi_type, solver=solver,
                         validate=args.validate, **keywords)
-    print(f"wrote {report.path} (FMI {report.fmi_version}, {'Model Exchange' if report.fmi_type == 'me' else 'Co-Simulation'}, "
-          f"identifier {report.identifier}) in {time.perf_counter() - start:.1f} s")
+    kind = "Model Exchange" if report.fmi_type == "me" else "Co-Simulation"
+    print(f"wrote {report.path} (FMI {report.fmi_version}, {kind}, identifier {report.identifier}) "
+          f"in {time.perf_counter() - start:.1f} s")
     print(f"  event functions: {report.rate_sets}, delayed reads: {report.delays}")
     for name, value in report.checks.items():
         print(f"  {name}: {value}")

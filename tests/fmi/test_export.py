@@ -13,13 +13,13 @@ import pytest
 from fmpy import extract, instantiate_fmu, read_model_description
 from fmpy.validation import validate_fmu
 
-from blockrc.errors import FmuError, ParameterError
+from blockrc.blocks import TransportDelay
 from blockrc.cli.main import main
 from blockrc.cli.model_file import load_model
+from blockrc.errors import FmuError, ParameterError
 from blockrc.fmi.export import export_fmu
 from blockrc.fmi.export.validation import ValidationSpec, validate_export
 from blockrc.framework.diagram import DiagramBuilder
-from blockrc.blocks import TransportDelay
 from blockrc.paper.case import PaperCase
 from blockrc.paper.runs import run_case
 from blockrc.simulation.options import SimulationOptions
@@ -47,19 +47,24 @@ def exported_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
     ``arm_cs_fmi2`` goes through the ``blockrc export`` command line.
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     out = tmp_path_factory.mktemp("fmus")
-    paths = {}
-    for name, (recipe, version, kind) in EXPORTS.items():
+
+    def build(name: str) -> Path:
+        recipe_file, version, kind = EXPORTS[name]
         path = out / f"{name}.fmu"
         if name == "arm_cs_fmi2":
-            code = main(["export", str(FMU_RECIPES / recipe), "--fmi-version", "2", "--fmi-type", "cs",
+            code = main(["export", str(FMU_RECIPES / recipe_file), "--fmi-version", "2", "--fmi-type", "cs",
                          "-o", str(path), "--no-validate"])
             assert code == 0
         else:
-            model = load_model(FMU_RECIPES / recipe)
+            model = load_model(FMU_RECIPES / recipe_file)
             export_fmu(model.build({}), path, version, kind, validate=False, **model.module.FMU_EXPORT)
-        paths[name] = path
-    return paths
+        return path
+
+    with ThreadPoolExecutor(max_workers=2) as pool:  # gcc runs in parallel
+        return dict(zip(EXPORTS, pool.map(build, EXPORTS)))
 
 
 def recipe(name: str):  # noqa: ANN201 - the loaded model file
@@ -112,18 +117,18 @@ def test_arm_parameters_are_tunable_with_units(exported_fmus: dict[str, Path]) -
 
 def test_model_structure_lists_real_dependencies(exported_fmus: dict[str, Path]) -> None:
     md = read_model_description(str(exported_fmus["rc_controller_cs_fmi2"]))
-    names = {v.valueReference: v.name for v in md.modelVariables}
     deps = {u.variable.name: sorted(d.name for d in (u.dependencies or [])) for u in md.outputs}
     assert deps["tau[1]"] == ["q[1]", "q[2]", "qd[1]", "qd[2]"]  # the PD law feeds q, qd through
     assert deps["e[1]"] == [] and deps["p[1]"] == []  # held: no direct feedthrough
-    assert names  # value references are listed
     arm = read_model_description(str(exported_fmus["arm_me_fmi2"]))
     der = {u.variable.name: sorted(d.name for d in (u.dependencies or [])) for u in arm.derivatives}
     assert der["der(arm.x[1])"] == ["arm.x[3]"]  # q1' = qd1 only
     assert "tau[1]" in der["der(arm.x[3])"]
 
 
-def _master(arm_path: Path, ctl_path: Path, step: float, with_derivatives: bool) -> np.ndarray:
+def _master(
+    arm_path: Path, ctl_path: Path, step: float, with_derivatives: bool, cycles: int = CASE.cycles
+) -> np.ndarray:
     """Gauss-Seidel co-simulation of the RC controller FMU around the arm FMU.
 
     Every step: read q, qd from the arm (no feedthrough), give them to the
@@ -138,7 +143,7 @@ def _master(arm_path: Path, ctl_path: Path, step: float, with_derivatives: bool)
     (arm, avr, v3), (ctl, cvr, _) = fmus
     hold = CASE.hold_sequence(CASE.fir_control_points)
     T = CASE.knot_span_s
-    x0 = list(steady_state_signal(hold, CASE.degree, 0, T)(0.0)) + list(steady_state_signal(hold, CASE.degree, 1, T)(0.0))
+    x0 = [*steady_state_signal(hold, CASE.degree, 0, T)(0.0), *steady_state_signal(hold, CASE.degree, 1, T)(0.0)]
     for fmu in (arm, ctl):
         if v3:
             fmu.enterInitializationMode(startTime=0.0)
@@ -154,7 +159,8 @@ def _master(arm_path: Path, ctl_path: Path, step: float, with_derivatives: bool)
     def vrs(table: dict[str, int], keys: list[str]) -> ctypes.Array:
         return (ctypes.c_uint32 * len(keys))(*[table[k] for k in keys])
 
-    a_out, c_in, a_tau, c_tau = vrs(avr, names), vrs(cvr, names), vrs(avr, ["tau[1]", "tau[2]"]), vrs(cvr, ["tau[1]", "tau[2]"])
+    a_out, c_in = vrs(avr, names), vrs(cvr, names)
+    a_tau, c_tau = vrs(avr, ["tau[1]", "tau[2]"]), vrs(cvr, ["tau[1]", "tau[2]"])
     y, dy = (ctypes.c_double * 4)(), (ctypes.c_double * 4)()
     tau, dtau = (ctypes.c_double * 2)(), (ctypes.c_double * 2)()
     one4, one2 = (ctypes.c_int32 * 4)(1, 1, 1, 1), (ctypes.c_int32 * 2)(1, 1)
@@ -169,8 +175,9 @@ def _master(arm_path: Path, ctl_path: Path, step: float, with_derivatives: bool)
         put_c = lambda: ctl.fmi2SetReal(ctl.component, c_in, 4, y)  # noqa: E731
         get_c = lambda: ctl.fmi2GetReal(ctl.component, c_tau, 2, tau)  # noqa: E731
         put_a = lambda: arm.fmi2SetReal(arm.component, a_tau, 2, tau)  # noqa: E731
-        step_both = lambda t: (ctl.fmi2DoStep(ctl.component, t, step, 1), arm.fmi2DoStep(arm.component, t, step, 1))  # noqa: E731
-    n = int(round(CASE.cycles * CASE.period_s / step))
+        step_both = lambda t: (ctl.fmi2DoStep(ctl.component, t, step, 1),  # noqa: E731
+                               arm.fmi2DoStep(arm.component, t, step, 1))
+    n = int(round(cycles * CASE.period_s / step))
     per_knot = int(round(T / step))
     knots = []
     for k in range(n + 1):
@@ -195,7 +202,7 @@ def _master(arm_path: Path, ctl_path: Path, step: float, with_derivatives: bool)
         fmu.freeInstance()
     q = np.array(knots)
     N = CASE.n_points
-    return np.array([np.max(np.abs(CASE.via_points.T - q[c * N:(c + 1) * N])) for c in range(CASE.cycles)])
+    return np.array([np.max(np.abs(CASE.via_points.T - q[c * N:(c + 1) * N])) for c in range(cycles)])
 
 
 def test_rc_controller_fmu_around_arm_fmu_gives_the_paper_via_point_errors(
@@ -241,10 +248,11 @@ def test_fmi3_pair_equals_blockrc_with_the_torque_held_per_step(exported_fmus: d
     from blockrc.paper.metrics import measure
     from blockrc.simulation import simulate
 
-    step = 1e-2
-    errors = _master(exported_fmus["arm_cs_fmi3"], exported_fmus["rc_controller_cs_fmi3"], step, False)
-    sampled = simulate(_rc_loop_with_sampled_torque(step), CASE.cycles * CASE.period_s)
-    reference = np.array(measure(sampled, CASE).via_error_per_cycle)
+    step, cycles = 2e-2, 6  # learning is on from cycle 5
+    errors = _master(exported_fmus["arm_cs_fmi3"], exported_fmus["rc_controller_cs_fmi3"], step, False, cycles)
+    sampled = simulate(_rc_loop_with_sampled_torque(step), cycles * CASE.period_s)
+    reference = np.array(measure(sampled, CASE.with_(cycles=cycles)).via_error_per_cycle)
+    assert reference[-1] < 0.1 * reference[0]  # the learning acts within the run
     assert np.max(np.abs(errors - reference)) < 1e-6
 
 
@@ -282,3 +290,109 @@ def test_bad_arguments_are_named(tmp_path: Path) -> None:
     with pytest.raises(ParameterError, match="no such parameter") as info:
         export_fmu(diagram, tmp_path / "arm.fmu", parameters=["arm.mass"])
     assert "arm_model/arm" in str(info.value)
+
+
+def test_source_fmu_rebuilds_with_fmpy_from_its_own_build_description(
+    exported_fmus: dict[str, Path], tmp_path: Path
+) -> None:
+    """sources/ is complete: FMPy's CMake build (its own FMI headers, the FMI 3
+    buildDescription.xml) gives a binary that runs exactly like blockrc's."""
+    from fmpy.build import build_platform_binary
+
+    name = "arm_cs_fmi3"
+    unzipdir = tmp_path / name
+    shutil.unpack_archive(str(exported_fmus[name]), str(unzipdir), "zip")
+    shutil.rmtree(unzipdir / "binaries")
+    build = tmp_path / "build"
+    build.mkdir()
+    build_platform_binary(str(unzipdir), build_dir=str(build))
+    rebuilt = fmpy.simulate_fmu(str(unzipdir), stop_time=1.0, output_interval=0.05)
+    original = fmpy.simulate_fmu(str(exported_fmus[name]), stop_time=1.0, output_interval=0.05)
+    for column in original.dtype.names:
+        assert np.allclose(rebuilt[column], original[column], rtol=1e-12, atol=1e-12), column
+
+
+@pytest.mark.parametrize("name", ["arm_me_fmi2", "rc_controller_cs_fmi2"])
+def test_fmi2_model_description_lists_every_source_file(exported_fmus: dict[str, Path], name: str) -> None:
+    import zipfile
+
+    md = read_model_description(str(exported_fmus[name]))
+    listed = {f for config in md.buildConfigurations for fs in config.sourceFileSets for f in fs.sourceFiles}
+    with zipfile.ZipFile(exported_fmus[name]) as archive:
+        shipped = {n.split("/", 1)[1] for n in archive.namelist() if n.startswith("sources/") and n.endswith(".c")}
+    assert listed == shipped == {"brc_engine.c", "brc_solver.c", "fmi2_functions.c", "model.c", "model_equations.c"}
+
+
+def test_a_non_finite_derivative_ends_the_step_with_a_named_error(exported_fmus: dict[str, Path]) -> None:
+    messages: list[str] = []
+
+    def logger(*args: object) -> None:
+        messages.append(" ".join(a.decode() if isinstance(a, bytes) else str(a) for a in args))
+
+    with pytest.raises(Exception, match="fmi2DoStep"):
+        fmpy.simulate_fmu(str(exported_fmus["arm_cs_fmi2"]), stop_time=0.1, output_interval=0.01,
+                          start_values={"m[1]": float("nan")}, logger=logger)
+    assert any("fmi2DoStep: the state derivative became NaN or infinite (t = 0 s)" in m for m in messages), messages
+
+
+def test_rk4_option_and_multirate_model_exchange_with_time_events(tmp_path: Path) -> None:
+    """Fixed-step RK4 co-simulation of the arm; the multirate demo (two periodic
+    rates, no delays) as Model Exchange with time events: both checked on export."""
+    from blockrc.fmi.export import SolverSettings
+
+    arm = recipe("arm_cs_fmi2")
+    report = export_fmu(arm.build({}), tmp_path / "arm_rk4.fmu", 2, "cs",
+                        solver=SolverSettings("rk4", fixed_step_s=1e-3),
+                        validation=ValidationSpec(stop_time=1.0, step_size=0.01, cs_tolerance=1e-8),
+                        **{k: v for k, v in arm.module.FMU_EXPORT.items() if k not in ("stop_time", "step_size")})
+    assert report.checks["max_scaled_error"] <= 1e-8
+    md = read_model_description(str(tmp_path / "arm_rk4.fmu"))
+    assert md.coSimulation.maxOutputDerivativeOrder == 1 and md.coSimulation.canInterpolateInputs
+    demo = load_model(Path(__file__).resolve().parents[2] / "models" / "demo_multirate.py")
+    report = export_fmu(demo.build({}), tmp_path / "demo_me.fmu", 3, "me", stop_time=1.0, step_size=0.01)
+    assert report.rate_sets == 3  # control alone, monitor alone, both (at 0.3 s, 0.8 s, ...)
+    assert report.checks["max_scaled_error"] <= 1e-8
+
+
+def test_command_line_reports_an_impossible_export(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(["export", str(FMU_RECIPES / "rc_controller.py"), "--fmi-type", "me", "-o", str(tmp_path / "x.fmu")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "Model Exchange cannot carry delayed reads" in err and "rc_controller/generator" in err
+
+
+def test_non_symbolic_blocks_are_refused_by_name(tmp_path: Path) -> None:
+    from blockrc.blocks import PythonFunction
+
+    b = DiagramBuilder("mixed")
+    f = b.add(PythonFunction("square", lambda t, u: u * u))
+    b.export_input(f.input("u"), "u")
+    b.export_output(f.output("y"), "y")
+    with pytest.raises(FmuError, match="only symbolic blocks can be exported") as info:
+        export_fmu(b.build(), tmp_path / "mixed.fmu", 3, "cs")
+    assert "mixed/square" in str(info.value)
+
+
+def test_model_exchange_state_round_trip(exported_fmus: dict[str, Path]) -> None:
+    """fmi2GetFMUstate / fmi2SetFMUstate / serialization on a Model Exchange instance."""
+    path = exported_fmus["arm_me_fmi2"]
+    md = read_model_description(str(path))
+    fmu = instantiate_fmu(extract(str(path)), md, fmi_type="ModelExchange")
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.newDiscreteStates()
+    fmu.enterContinuousTimeMode()
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu.setTime(0.25)
+    x = (ctypes.c_double * 4)(0.3, -0.1, 1.0, 2.0)
+    fmu.setContinuousStates(x, 4)
+    before = fmu.getReal([vr["qd[1]"], vr["der(arm.x[3])"]])
+    blob = fmu.serializeFMUstate(fmu.getFMUstate())
+    fmu.setTime(1.0)
+    fmu.setContinuousStates((ctypes.c_double * 4)(0.0, 0.0, 0.0, 0.0), 4)
+    assert fmu.getReal([vr["qd[1]"]]) == [0.0]
+    fmu.setFMUstate(fmu.deSerializeFMUstate(blob))
+    assert fmu.getReal([vr["qd[1]"], vr["der(arm.x[3])"]]) == before == [1.0, before[1]]
+    fmu.terminate()
+    fmu.freeInstance()

@@ -5,5 +5,6 @@ See ``docs/fmi-export.md``. The public entry point is :func:`export_fmu`.
 
 from .codegen import SolverSettings
 from .exporter import ExportReport, export_fmu
+from .validation import ValidationSpec
 
-__all__ = ["export_fmu", "ExportReport", "SolverSettings"]
+__all__ = ["export_fmu", "ExportReport", "SolverSettings", "ValidationSpec"]

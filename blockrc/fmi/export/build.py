@@ -15,8 +15,11 @@ own; the source FMU does not ship them).
 
 from __future__ import annotations
 
+import hashlib
+import os
 import shutil
 import subprocess
+import threading
 import zipfile
 from importlib import resources
 from pathlib import Path
@@ -61,8 +64,50 @@ def write_tree(root: Path, fmi_version: int, identifier: str, description_xml: b
         (src / "buildDescription.xml").write_bytes(build_xml)
 
 
+#: gcc flags of every compile (the binary is a shared library with only the FMI API visible).
+CFLAGS = ("-std=c99", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
+          "-Wno-unused-variable", "-Wno-unused-function")
+
+
+def object_cache_folder() -> Path:
+    """Where compiled shared C objects are kept (``$XDG_CACHE_HOME/blockrc/fmi-export``)."""
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "blockrc" / "fmi-export"
+
+
+def _run_gcc(cmd: list[str]) -> None:
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise FmuError("gcc failed to compile the FMU", found=proc.stderr.strip()[-2000:], hint=" ".join(cmd)[:500])
+
+
+def _shared_object(gcc: str, source: Path, includes: list[str]) -> Path:
+    """The object file of a shared C source, compiled once per content and flags.
+
+    The key hashes the source, the shared headers, the FMI headers, the flags and
+    the compiler's version; a stale object can therefore never be reused.
+    """
+    digest = hashlib.sha256()
+    for part in (source, *sorted((source.parent).glob("*.h")), *sorted(fmi_headers_folder().glob("fmi*.h"))):
+        digest.update(part.name.encode() + b"\0" + part.read_bytes())
+    version = subprocess.run([gcc, "--version"], capture_output=True, text=True).stdout
+    digest.update(" ".join(CFLAGS).encode() + version.encode())
+    cache = object_cache_folder()
+    cache.mkdir(parents=True, exist_ok=True)
+    obj = cache / f"{source.stem}-{digest.hexdigest()[:20]}.o"
+    if not obj.is_file():
+        tmp = obj.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp")
+        _run_gcc([gcc, *CFLAGS, *includes, "-c", str(source), "-o", str(tmp)])
+        tmp.replace(obj)
+    return obj
+
+
 def compile_binary(root: Path, fmi_version: int, identifier: str, gcc: str = "gcc") -> Path:
-    """Compile ``sources/`` into the platform binary with gcc; returns its path."""
+    """Compile ``sources/`` into the platform binary with gcc; returns its path.
+
+    The shared C files are compiled once and cached (:func:`object_cache_folder`);
+    the generated ones every time.
+    """
     if shutil.which(gcc) is None:
         raise FmuError("gcc is needed to build the FMU binary", found=f"no {gcc!r} on PATH",
                        hint="apt-get install gcc")
@@ -70,12 +115,11 @@ def compile_binary(root: Path, fmi_version: int, identifier: str, gcc: str = "gc
     out_dir.mkdir(parents=True, exist_ok=True)
     binary = out_dir / f"{identifier}.so"
     src = root / "sources"
-    cmd = [gcc, "-std=c99", "-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
-           "-Wno-unused-variable", "-Wno-unused-function", f"-I{src}", f"-I{fmi_headers_folder()}",
-           *[str(src / name) for name in sources(fmi_version)], "-o", str(binary), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise FmuError("gcc failed to compile the FMU", found=proc.stderr.strip()[-2000:], hint=" ".join(cmd)[:500])
+    includes = [f"-I{src}", f"-I{fmi_headers_folder()}"]
+    shared = {*SHARED_SOURCES, f"fmi{fmi_version}_functions.c"}
+    objects = [str(_shared_object(gcc, src / name, includes)) for name in sources(fmi_version) if name in shared]
+    generated = [str(src / name) for name in sources(fmi_version) if name not in shared]
+    _run_gcc([gcc, *CFLAGS, "-shared", *includes, *generated, *objects, "-o", str(binary), "-lm"])
     return binary
 
 

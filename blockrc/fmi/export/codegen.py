@@ -178,7 +178,8 @@ def generate(
 ) -> GeneratedModel:
     """Generate ``model_equations.c`` and ``model.c`` for one export."""
     if layout.nodes > MAX_NODES:
-        raise FmuError("too many Chebyshev nodes for the C run-time", expected=f"nodes <= {MAX_NODES}", found=layout.nodes)
+        raise FmuError("too many Chebyshev nodes for the C run-time", expected=f"nodes <= {MAX_NODES}",
+                       found=layout.nodes)
     for slot in layout.delays:
         if slot.width * layout.nodes > MAX_DELAYED_VALUES:
             raise FmuError("a delayed signal is too wide for the C run-time", block=flat.leaves[slot.leaf].path,
@@ -196,7 +197,8 @@ def generate(
         cg.add(fn)
     equations = cg.dump()
     history = initial_history(layout, max_interval)
-    model_c = _model_c(identifier, token, flat, layout, fns, rate_sets, variables, values, solver, max_interval, history)
+    model_c = _model_c(identifier, token, flat, layout, fns, rate_sets, variables, values, solver, max_interval,
+                       history)
     return GeneratedModel(equations, model_c, rate_sets, len(layout.delays), not events_read_inputs(fns, rate_sets))
 
 
@@ -281,7 +283,8 @@ const BrcModel brc_model = {{
     .n_delays = {len(layout.delays)}, .delays = delays,
     .nodes = {k}, .unit_nodes = unit_nodes, .fit_matrix = fit, .max_interval = {_num(max_interval)},
     .eager_events = {0 if events_read_inputs(fns, rate_sets) else 1},
-    .solver = {method}, .rtol = {_num(solver.rtol)}, .atol = {_num(solver.atol)}, .fixed_step = {_num(solver.fixed_step_s)},
+    .solver = {method}, .rtol = {_num(solver.rtol)}, .atol = {_num(solver.atol)},
+    .fixed_step = {_num(solver.fixed_step_s)},
     .n_vars = {len(variables.variables)}, .vars = vars,
 }};
 """
@@ -303,7 +306,9 @@ def events_read_inputs(fns: dict[str, ca.Function], rate_sets: list[frozenset[in
     return False
 
 
-def dependencies(fused: FusedSystem, layout: Layout, variables: FmuVariables, with_states: bool) -> dict[int, list[int]]:
+def dependencies(
+    fused: FusedSystem, layout: Layout, variables: FmuVariables, with_states: bool
+) -> dict[int, list[int]]:
     """Value references each output / derivative depends on (from CasADi sparsity).
 
     Outputs depend on inputs (and, in model exchange, on states); derivatives on

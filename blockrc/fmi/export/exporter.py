@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import re
+import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +18,8 @@ from ...simulation.options import SimulationOptions
 from .build import compile_binary, write_tree, zip_tree
 from .codegen import SolverSettings, dependencies, generate, start_values
 from .model_description import DescriptionInfo, build_description, model_description
-from .variables import build_variables
+from .validation import ValidationSpec, validate_export
+from .variables import FmuVariables, build_variables
 
 
 @dataclass(frozen=True)
@@ -71,7 +73,7 @@ def export_fmu(
     stop_time: float = 1.0,
     step_size: float = 1e-2,
     validate: bool = True,
-    validation: Optional["object"] = None,
+    validation: Optional[ValidationSpec] = None,
 ) -> ExportReport:
     """Export a diagram as an FMU, checked before it is written.
 
@@ -154,13 +156,16 @@ def export_fmu(
     name = model_name or path.stem
     identifier = _identifier(name)
     fused = FusedSystem(flat, layout)
+    if flat.rates and not hasattr(fused, "event_fn"):
+        raise FmuError("this blockrc has no fused event functions (FusedSystem.event_fn)", block=diagram.name,
+                       found=f"{len(flat.rates)} periodic rates", hint="update blockrc")
     values = start_values(flat, layout)
     with_states = fmi_type == "me"
     variables = build_variables(flat, layout, fmi_version, True, with_states, parameters, dict(units or {}), values.xc,
                                 values.p)
     delays = [slot.spec.delay_s for slot in layout.delays]
     max_interval = options.max_interval_s or min(delays + [1.0])
-    token = _token(name, fmi_version, fmi_type, variables)
+    token = _token(name, fmi_version, fmi_type, variables, fused.signals_fn.serialize() + fused.ode_fn.serialize())
     gen = generate(identifier, token, flat, layout, fused, variables, values, solver, max_interval,
                    output_derivatives)
     deps = dependencies(fused, layout, variables, with_states)
@@ -176,14 +181,11 @@ def export_fmu(
         zip_tree(root, candidate)
         checks: dict[str, object] = {}
         if validate:
-            from .validation import ValidationSpec, validate_export
-
             spec = validation if validation is not None else ValidationSpec(stop_time=stop_time, step_size=step_size)
-            checks = validate_export(candidate, diagram, fmi_version, fmi_type, spec, options,  # type: ignore[arg-type]
-                                     before_events=frozenset() if gen.eager_events else _held_outputs(fused, layout))
+            checks = validate_export(candidate, diagram, fmi_version, fmi_type, spec, options,
+                                     held_outputs=_held_outputs(fused, layout), deferred_events=not gen.eager_events)
         path.parent.mkdir(parents=True, exist_ok=True)
-        candidate.replace(path) if candidate.stat().st_dev == path.parent.stat().st_dev else path.write_bytes(
-            candidate.read_bytes())
+        shutil.move(str(candidate), str(path))
     return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks)
 
 
@@ -203,8 +205,8 @@ def _held_outputs(fused: FusedSystem, layout: Layout) -> frozenset[str]:
     return frozenset(out)
 
 
-def _token(name: str, fmi_version: int, fmi_type: str, variables: object) -> str:
-    digest = hashlib.sha1(repr((name, fmi_version, fmi_type, [
-        (v.name, v.kind, v.index) for v in variables.variables  # type: ignore[attr-defined]
-    ])).encode()).hexdigest()
+def _token(name: str, fmi_version: int, fmi_type: str, variables: FmuVariables, equations: str) -> str:
+    """A GUID-shaped instantiation token from the interface, start values and equations."""
+    interface = [(v.name, v.kind, v.index, v.start) for v in variables.variables]
+    digest = hashlib.sha1(repr((name, fmi_version, fmi_type, interface, equations)).encode()).hexdigest()
     return "{" + f"{digest[:8]}-{digest[8:12]}-{digest[12:16]}-{digest[16:20]}-{digest[20:32]}" + "}"

@@ -19,7 +19,9 @@ from ...systems import bspline_generator
 from ...systems.repetitive_control import rc_timing
 
 
-def rc_controller(case: PaperCase | None = None, gamma: float = 0.0, seed: int = 0, name: str = "rc_controller") -> Diagram:
+def rc_controller(
+    case: PaperCase | None = None, gamma: float = 0.0, seed: int = 0, name: str = "rc_controller"
+) -> Diagram:
     """Fig. 2 without the plant: inputs ``q``, ``qd`` [rad, rad/s], output ``tau`` [N m].
 
     Parameters

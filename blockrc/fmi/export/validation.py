@@ -124,17 +124,22 @@ def _input_table(md: Any, spec: ValidationSpec, widths: dict[str, int]) -> Optio
 
 
 def _compare(result_times: np.ndarray, fmu_columns: dict[str, np.ndarray], native: Any,
-             before_events: frozenset[str] = frozenset()) -> float:
-    """Largest scaled error; outputs in ``before_events`` (held outputs of an FMU that
-    processes a communication point's events in the next step) are compared with
-    blockrc's value just before each instant, and not at the start."""
+             before_events: frozenset[str] = frozenset(), pre_event_rows: Optional[np.ndarray] = None) -> float:
+    """Largest scaled error of the FMU's outputs against blockrc's dense output.
+
+    Outputs in ``before_events`` are compared with blockrc's value just before
+    the instant (a held value changes at an event) on the rows ``pre_event_rows``
+    (default: every row after the first).
+    """
     worst = 0.0
     for name, column in fmu_columns.items():
         base, idx = _element(name)
-        times, values = result_times, column
+        times, values = np.asarray(result_times, dtype=float).copy(), column
         if base in before_events:
-            keep = times > 0
-            times, values = times[keep] - 1e-9 * np.maximum(1.0, times[keep]), values[keep]
+            rows = pre_event_rows if pre_event_rows is not None else times > 0
+            if pre_event_rows is None:
+                times, values, rows = times[rows], values[rows], np.ones(int(rows.sum()), dtype=bool)
+            times[rows] -= 1e-9 * np.maximum(1.0, times[rows])
         ref = np.asarray(native.sample(base, times)).reshape(len(times), -1)[:, idx]
         worst = max(worst, _scaled_error(values, ref))
     return worst
@@ -194,11 +199,15 @@ class _Slave:
         self.fmu.freeInstance()
 
 
-STATE_CHECK = True
+def run_cs(
+    fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int], check_state: bool = True
+) -> tuple[np.ndarray, dict[str, np.ndarray], bool]:
+    """Step a CS FMU at ``step_size`` with the staircase inputs.
 
-
-def run_cs(fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int]) -> tuple[np.ndarray, dict[str, np.ndarray], bool]:
-    """Step a CS FMU at ``step_size`` with the staircase inputs; also test state restore."""
+    With ``check_state``, the middle step is run three times: as is, from a saved
+    FMU state, and from a serialized-and-restored copy; the third result says
+    whether all three gave the same outputs.
+    """
     from fmpy import extract
 
     inputs, outputs = _inputs(md), _outputs(md)
@@ -224,7 +233,7 @@ def run_cs(fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int]) -> 
             rows.append(slave.get(out_vrs))
             if k == n:
                 break
-            if k == n // 2 and STATE_CHECK:
+            if k == n // 2 and check_state:
                 state = slave.get_state()
                 blob = slave.serialize(state)
                 slave.step(t, spec.step_size)
@@ -250,13 +259,15 @@ def run_cs(fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int]) -> 
 
 def validate_export(
     fmu: Path, diagram: Diagram, fmi_version: int, fmi_type: str, spec: ValidationSpec, options: SimulationOptions,
-    before_events: frozenset[str] = frozenset(),
+    held_outputs: frozenset[str] = frozenset(), deferred_events: bool = False,
 ) -> dict[str, object]:
     """Run the checks of this module on ``fmu``; raise :class:`FmuError` on the first failure.
 
-    ``before_events`` names the outputs of a CS FMU whose events at a communication
-    point are processed at the start of the next step (they read inputs): those
-    are compared with blockrc's value just before each instant.
+    ``held_outputs`` are the outputs that change at events. Model Exchange: on the
+    first of two rows FMPy records at an event they are compared with blockrc's
+    value just before it. Co-Simulation with ``deferred_events`` (the events at a
+    communication point read inputs, so they are processed at the start of the
+    next step): they are compared with blockrc's value just before each point.
     """
     import fmpy
     from fmpy.validation import validate_fmu
@@ -281,7 +292,9 @@ def validate_export(
     if fmi_type == "me":
         res = run_me(fmu, md, spec, widths)
         times = res["time"]
-        err = _compare(times, {v.name: res[v.name] for v in _outputs(md)}, native)
+        pre_event = np.zeros(len(times), dtype=bool)
+        pre_event[:-1] = times[:-1] == times[1:]  # FMPy records an event as two rows
+        err = _compare(times, {v.name: res[v.name] for v in _outputs(md)}, native, held_outputs, pre_event)
         bound = spec.me_tolerance
     else:
         times, columns, restored = run_cs(fmu, md, spec, widths)
@@ -289,7 +302,7 @@ def validate_export(
             raise FmuError("restoring a saved FMU state does not reproduce the step", block=diagram.name,
                            found="different outputs after fmiSetFMUState")
         checks["state_restore"] = "exact"
-        err = _compare(times, columns, native, before_events)
+        err = _compare(times, columns, native, held_outputs if deferred_events else frozenset())
         bound = spec.cs_tolerance
     checks["max_scaled_error"] = err
     if not err <= bound:

@@ -147,7 +147,8 @@ def build_variables(
     for name, sid in flat.outputs.items():
         sl = layout.signal[sid]
         for k, el in enumerate(element_names(name, (sl.stop - sl.start,))):
-            add(el, "output", sl.start + k, unit=units.get(name), description=f"output {name} ({flat.signals[sid].name})")
+            add(el, "output", sl.start + k, unit=units.get(name),
+                description=f"output {name} ({flat.signals[sid].name})")
     selected = [_parse_parameter(flat, spec) for spec in parameters]
     short = [name for _, name in selected]
     for (leaf_index, pname), spec in zip(selected, parameters):
