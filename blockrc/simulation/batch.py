@@ -54,6 +54,8 @@ def simulate_batch(
     if not contexts:
         return []
     sims = [Simulator(diagram, ctx, options) for ctx in contexts]
+    if options.method == "rk4":
+        return _unrolled_batch(sims, float(stop_time))
     if len({sim.context.time for sim in sims}) != 1:
         raise SimulationError(
             "the runs of a batch must start at the same time",
@@ -91,4 +93,22 @@ def simulate_batch(
         exc.context.setdefault("run", index)
         exc.partial_result = [sim.result for sim in sims]
         raise
+    return [sim.result for sim in sims]
+
+
+def _unrolled_batch(sims: list[Simulator], stop: float) -> list[SimulationResult]:
+    """method='rk4': one call of the whole-run function mapped over the runs."""
+    from .unrolled import raise_if_not_unrollable, unrolled_run
+
+    raise_if_not_unrollable(sims[0])
+    run = unrolled_run(sims[0], stop)
+    for sim in sims:
+        sim._initialize()
+    stack = lambda parts: np.column_stack(parts) if parts[0].size else np.zeros((0, len(parts)))  # noqa: E731
+    args = [stack([getattr(s, name) for s in sims]) for name in ("_xc", "_xdv", "_held", "_p", "_ext")]
+    out = [np.asarray(v) for v in run.mapped(len(sims))(*args)]
+    nx, ns, k = sims[0].layout.nx, sims[0].layout.n_signals, len(run.times)
+    for i, sim in enumerate(sims):
+        xs, sig = out[0][:, i * k : (i + 1) * k], out[1][:, i * k : (i + 1) * k]
+        sim._fill_unrolled(run, xs.reshape(nx, k), sig.reshape(ns, k), out[2][:, i], out[3][:, i], out[4][:, i])
     return [sim.result for sim in sims]

@@ -56,7 +56,9 @@ def compiler() -> str:
     )
 
 
-def compile_functions(functions: Sequence[ca.Function], stem: str) -> list[ca.Function]:
+def compile_functions(
+    functions: Sequence[ca.Function], stem: str, flags: Sequence[str] = CFLAGS, link: Sequence[Path] = ()
+) -> list[ca.Function]:
     """Compile ``functions`` into one cached shared library and load them back.
 
     Parameters
@@ -68,30 +70,49 @@ def compile_functions(functions: Sequence[ca.Function], stem: str) -> list[ca.Fu
         ``jac_<name>`` name in the same library.
     stem : str
         File name prefix of the library (for humans browsing the cache).
+    flags : sequence of str
+        Compiler flags (default ``-O2 -fPIC -shared``).
+    link : sequence of Path
+        Libraries (from :func:`compile_library`) whose functions the generated
+        code calls, e.g. external functions compiled with other flags.
 
     Returns
     -------
     list of casadi.Function
         The loaded functions, in the order given.
     """
+    library = compile_library(functions, stem, flags, link)
+    return [ca.external(fn.name(), str(library)) for fn in functions]
+
+
+def compile_library(
+    functions: Sequence[ca.Function], stem: str, flags: Sequence[str] = CFLAGS, link: Sequence[Path] = ()
+) -> Path:
+    """The cached shared library of ``functions`` (compiled if missing); see :func:`compile_functions`."""
     cg = ca.CodeGenerator(f"{stem}.c", {"with_header": False})
     for fn in functions:
         cg.add(fn)
     source = cg.dump()
     cc = compiler()
-    digest = hashlib.sha256("\0".join([source, cc, *CFLAGS, ca.__version__]).encode()).hexdigest()[:20]
+    key = "\0".join([source, cc, *flags, *map(str, link), ca.__version__])
+    digest = hashlib.sha256(key.encode()).hexdigest()[:20]
     library = cache_dir() / f"{stem}_{digest}.so"
     if not library.exists():
-        _build(source, library, cc)
-    return [ca.external(fn.name(), str(library)) for fn in functions]
+        _build(source, library, cc, flags, link)
+    return library
 
 
-def _build(source: str, library: Path, cc: str) -> None:
+def _build(source: str, library: Path, cc: str, flags: Sequence[str], link: Sequence[Path]) -> None:
     with tempfile.TemporaryDirectory(prefix="blockrc_cc_") as tmp:
         c_file = Path(tmp) / "functions.c"
         c_file.write_text(source)
         out = Path(tmp) / library.name
-        proc = subprocess.run([cc, *CFLAGS, str(c_file), "-o", str(out), "-lm"], capture_output=True, text=True)
+        libs: list[str] = []
+        for lib in link:
+            libs += [str(lib), f"-Wl,-rpath,{lib.parent}"]
+        proc = subprocess.run(
+            [cc, *flags, str(c_file), "-o", str(out), *libs, "-lm"], capture_output=True, text=True
+        )
         if proc.returncode != 0:
             raise SimulationError(
                 "the C compiler failed on the generated code", found=proc.stderr.strip()[-400:],

@@ -45,8 +45,8 @@ class CompiledEngine:
         signals_map = fused.signals_fn.map(k)
         self.integrator = None
         method = (options.method or "bdf").lower()
-        if method not in ("bdf", "adams"):
-            raise SolverError("unknown compiled integration method", expected="'bdf' or 'adams'", found=method)
+        if method not in ("bdf", "adams", "rk4"):
+            raise SolverError("unknown compiled integration method", expected="'bdf', 'adams' or 'rk4'", found=method)
         rest = ca.vertcat(fused.held, fused.hist, fused.p, fused.ext)
         tau, ta, h = ca.SX.sym("tau"), ca.SX.sym("ta"), ca.SX.sym("h")
         par = ca.vertcat(ta, h, rest)
@@ -55,7 +55,7 @@ class CompiledEngine:
         if options.jit:
             rhs, _, signals_map = compile_functions([rhs, rhs.jacobian(), signals_map], self._stem)
         self.signals_map = signals_map
-        if layout.nx:
+        if layout.nx and method != "rk4":  # rk4 runs are unrolled (blockrc.simulation.unrolled)
             opts: dict[str, Any] = {
                 "reltol": options.rtol,
                 "abstol": options.atol,

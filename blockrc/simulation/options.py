@@ -23,8 +23,14 @@ class SimulationOptions:
         compiled whenever every non-periodic block is symbolic.
     method : str, optional
         Integrator: for the compiled path ``"bdf"`` (default) or ``"adams"``
-        (CVODES); for the interpreted path any ``solve_ivp`` method (default
-        ``"DOP853"``).
+        (CVODES, variable step to ``rtol``/``atol``), or ``"rk4"``: classical
+        Runge-Kutta with a fixed step of at most ``step_s``, and the whole run
+        compiled into one function (see :mod:`blockrc.simulation.unrolled`);
+        for the interpreted path any ``solve_ivp`` method (default ``"DOP853"``).
+    step_s : float, optional
+        Largest step of ``method="rk4"`` [s] (required with it). The steps land on
+        every sample instant and recorded node; accuracy is the user's choice here,
+        not controlled by ``rtol``/``atol``.
     nodes : int
         Chebyshev-Lobatto nodes per integration interval: the recorded samples,
         the dense output and the delay history are polynomials of degree
@@ -46,6 +52,7 @@ class SimulationOptions:
     max_interval_s: Optional[float] = None
     max_steps: int = 100_000
     jit: bool = False
+    step_s: Optional[float] = None
 
     def __post_init__(self) -> None:
         if self.path not in ("auto", "compiled", "interpreted"):
@@ -56,6 +63,11 @@ class SimulationOptions:
             raise ParameterError("nodes must be at least 2", found=self.nodes)
         if self.max_interval_s is not None and not self.max_interval_s > 0:
             raise ParameterError("max_interval_s must be positive", found=self.max_interval_s)
+        if self.method == "rk4" and not (self.step_s is not None and self.step_s > 0):
+            raise ParameterError(
+                "method='rk4' needs a positive step", parameter="step_s", expected="step_s > 0 [s]", found=self.step_s,
+                hint="e.g. SimulationOptions(method='rk4', step_s=1e-3)",
+            )
 
     def with_(self, **changes: object) -> "SimulationOptions":
         """A copy with some fields changed."""

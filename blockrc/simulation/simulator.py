@@ -106,6 +106,8 @@ class Simulator:
 
     def advance_to(self, stop_time: float) -> SimulationResult:
         """Simulate up to ``stop_time`` (inclusive of events at ``stop_time``)."""
+        if self.options.method == "rk4":
+            return self._advance_unrolled(float(stop_time))
         if not self._initialized:
             self._initialize()
         stop = float(stop_time)
@@ -115,6 +117,35 @@ class Simulator:
             exc.partial_result = self.result
             raise
         return self.result
+
+    def _advance_unrolled(self, stop: float) -> SimulationResult:
+        """method='rk4': the whole run is one call of a compiled function."""
+        from .unrolled import raise_if_not_unrollable, unrolled_run
+
+        if self._initialized:
+            raise SimulationError(
+                "a method='rk4' run is compiled from its start to its stop time: call advance_to once",
+                found=f"second advance_to({stop!r}) at t = {self._t!r}",
+                hint="simulate to the final time in one call, or use method='bdf'",
+            )
+        raise_if_not_unrollable(self)
+        run = unrolled_run(self, stop)
+        self._initialize()
+        out = run.function(self._xc, self._xdv, self._held, self._p, self._ext)
+        self._fill_unrolled(run, *(np.asarray(v) for v in out))
+        return self.result
+
+    def _fill_unrolled(self, run: Any, xs: np.ndarray, sig: np.ndarray, xc: np.ndarray, xd: np.ndarray, held: np.ndarray) -> None:
+        if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(sig))):
+            bad = np.flatnonzero(~(np.all(np.isfinite(sig), axis=0) & np.all(np.isfinite(xs), axis=0)))
+            raise NonFiniteValueError(
+                "a signal became NaN or infinite", time=f"first at t = {run.times[bad[0]]!r} s",
+                hint="simulate with method='bdf' to name the block", 
+            )
+        self.result.append(run.times.copy(), xs.T.copy(), sig.T.copy())
+        self.result.events = list(run.events)
+        self._xc, self._xdv, self._held = xc.reshape(-1), xd.reshape(-1), held.reshape(-1)
+        self._t = float(run.times[-1]) if run.times.size else self._t
 
     # ------------------------------------------------------------ set-up
     def _initialize(self) -> None:
@@ -185,8 +216,7 @@ class Simulator:
             event_signals = self._events(self._next_tick)
         if t >= stop:
             if event_signals is not None:  # record the values just after the final event
-                self.result.append(np.array([t]), self._xc[None, :].copy(), event_signals[None, :])
-                self._final_point = True
+                self._record_final(t, event_signals)
             return None
         tb = stop
         if self._next_tick is not None:
@@ -199,6 +229,10 @@ class Simulator:
         if tb - t > self._max_interval * (1 + 1e-12):
             tb = t + self._max_interval
         return t, tb
+
+    def _record_final(self, t: float, signals: np.ndarray) -> None:
+        self.result.append(np.array([t]), self._xc[None, :].copy(), signals[None, :])
+        self._final_point = True
 
     def _history_vector(self, ta: float, tb: float) -> np.ndarray:
         hist = np.zeros(self.layout.n_history)
@@ -213,7 +247,13 @@ class Simulator:
         flat, clock = self.flat, self.flat.clock
         t = clock.to_time(tick)
         hitting = frozenset(r for r in range(len(flat.rates)) if clock.hits(r, tick))
-        hist = self._history_vector(t, t)
+        sig = self._event_values(t, hitting, self._history_vector(t, t))
+        self.result.events.append(t)
+        self._next_tick = min(clock.next_hit(r, tick + 1) for r in range(len(flat.rates)))
+        return sig
+
+    def _event_values(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
+        """Evaluate and update the blocks of the rates ``hitting`` at ``t``; the signals."""
         sig = None
         if self._fused_events:
             assert isinstance(self.engine, CompiledEngine)
@@ -225,8 +265,6 @@ class Simulator:
                 sig = None  # evaluate block by block: names the block that produced NaN
         if sig is None:
             sig = self._events_numeric(t, hitting, hist)
-        self.result.events.append(t)
-        self._next_tick = min(clock.next_hit(r, tick + 1) for r in range(len(flat.rates)))
         return sig
 
     def _events_numeric(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
