@@ -30,8 +30,12 @@ def prepare(run: RcRun, grid: np.ndarray, options: Optional[SimulationOptions] =
     stop = run.stop_time_s
     simulate(diagram, stop, options=options)
     setup = time.perf_counter() - start
-    label = "default options" if options is None else f"rtol={options.rtol:g}, atol={options.atol:g}" + (
-        f", method={options.method}" if options.method else "")
+    if options is None:
+        label = "default options"
+    elif options.method == "rk4":
+        label = f"method=rk4, step_s={options.step_s:g}, jit={options.jit}"
+    else:
+        label = f"rtol={options.rtol:g}, atol={options.atol:g}" + (f", method={options.method}" if options.method else "")
 
     def timed():
         return simulate(diagram, stop, options=options)

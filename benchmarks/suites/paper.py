@@ -36,6 +36,8 @@ FLOOR = "floor"
 #: blockrc options of the second blockrc row: the loosest that meet 1e-8 on this case
 #: (at the default rtol 1e-8 / atol 1e-10 blockrc's CVODES-BDF error is ~2e-7).
 BLOCKRC_TIGHT = {"rtol": 1e-9, "atol": 1e-11}
+#: blockrc's whole-run compiled path: RK4 at a fixed step, generated C (compiled once, cached).
+BLOCKRC_UNROLLED = {"method": "rk4", "step_s": 4e-3, "jit": True}
 
 
 @dataclass
@@ -82,6 +84,14 @@ def _blockrc_tight(run: RcRun, grid: np.ndarray) -> Prepared:
     return blockrc_row.prepare(run, grid, SimulationOptions(**BLOCKRC_TIGHT))
 
 
+def _blockrc_unrolled(run: RcRun, grid: np.ndarray) -> Prepared:
+    from blockrc.simulation import SimulationOptions
+
+    from ..rows import blockrc_row
+
+    return blockrc_row.prepare(run, grid, SimulationOptions(**BLOCKRC_UNROLLED))
+
+
 def _blockrc_first(run: RcRun, grid: np.ndarray) -> Prepared:
     from ..rows import blockrc_row
 
@@ -111,6 +121,7 @@ ROWS: tuple[RowSpec, ...] = (
     RowSpec(FLOOR, "CasADi RK4 -> C -O3 (floor)", _floor),
     RowSpec("blockrc", "blockrc simulate (default options)", _blockrc),
     RowSpec("blockrc-tight", "blockrc simulate (rtol 1e-9, atol 1e-11)", _blockrc_tight),
+    RowSpec("blockrc-rk4", "blockrc whole run compiled (rk4, step 4 ms, C)", _blockrc_unrolled),
     RowSpec("blockrc-first", "blockrc build + first simulate", _blockrc_first),
     RowSpec("scipy", "scipy solve_ivp DOP853 (one RHS)", _scipy),
     RowSpec("bdsim", "bdsim RK45", _bdsim),

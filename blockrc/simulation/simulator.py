@@ -142,7 +142,11 @@ class Simulator:
                 "a signal became NaN or infinite", time=f"first at t = {run.times[bad[0]]!r} s",
                 hint="simulate with method='bdf' to name the block", 
             )
-        self.result.append(run.times.copy(), xs.T.copy(), sig.T.copy())
+        start = 0
+        for size in run.piece_sizes:  # one piece per interval, as recorded by the scheduler
+            cols = slice(start, start + size)
+            self.result.append(run.times[cols].copy(), xs[:, cols].T.copy(), sig[:, cols].T.copy())
+            start += size
         self.result.events = list(run.events)
         self._xc, self._xdv, self._held = xc.reshape(-1), xd.reshape(-1), held.reshape(-1)
         self._t = float(run.times[-1]) if run.times.size else self._t

@@ -196,6 +196,8 @@ class UnrolledRun:
             tracer = self._trace(diagram, start, stop, options, externals)
         pieces = tracer.rec.pieces
         self.times = np.concatenate([p[0] for p in pieces]) if pieces else np.zeros(0)
+        #: Recorded points per interval (the result keeps one Chebyshev piece per interval)
+        self.piece_sizes = [len(p[0]) for p in pieces]
         self.events = list(tracer.rec.events)
         xs = ca.horzcat(*[p[1] for p in pieces]) if pieces else ca.MX(tracer.layout.nx, 0)
         sig = ca.horzcat(*[p[2] for p in pieces]) if pieces else ca.MX(tracer.layout.n_signals, 0)

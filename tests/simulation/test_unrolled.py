@@ -19,6 +19,8 @@ def test_unrolled_run_equals_cvodes_to_the_step_error_with_the_same_record():
     assert r.events == ref.events
     for name in ("pend.theta", "sampler.y", "delay.y"):
         assert np.max(np.abs(r[name] - ref[name])) < 1e-8
+    t = np.linspace(0.0, 3.0, 301)  # dense output between the recorded points
+    assert np.max(np.abs(r.sample("pend.theta", t) - ref.sample("pend.theta", t))) < 1e-8
     fine = np.max(np.abs(r["pend.theta"] - ref["pend.theta"]))
     coarse = simulate(d, 3.0, method="rk4", step_s=1.0)  # one step between recorded nodes
     assert np.max(np.abs(coarse["pend.theta"] - ref["pend.theta"])) > 10 * fine  # the step sets the accuracy
