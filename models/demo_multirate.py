@@ -7,8 +7,10 @@ error ``e = r - y`` (zero-order hold) and computes the PI law
     x_{k+1} = x_k + T e_k,    u_k = Ki x_k + (Kp + Ki T) e_k
 
 (the integral includes the current sample), held until the next sample. A monitor
-task samples ``y`` every 0.25 s, offset by 0.05 s so that it never coincides with
-the control task. Two rates, one continuous block, two subsystems.
+task samples ``y`` every 0.25 s, offset by 0.05 s: it fires between control samples at
+0.05 s, 0.55 s, ... and together with the control task at 0.3 s, 0.8 s, ... (the
+documented order of simultaneous events applies). Two rates, one continuous block,
+two subsystems.
 
 With ``Ki / Kp = 1 / tau`` the PI zero cancels the plant pole and the loop behaves
 like a first-order system of time constant ``tau / (K Kp)`` (0.25 s here), delayed
