@@ -19,7 +19,8 @@ from .cells import cell_key, make_cell
 from .cluster import ClusterError, ClusterInfo, connect
 from .model_target import Metric, ModelFileTarget
 from .paper_cells import PaperTarget, fig9_cells, run_paper_cell
-from .runner import SweepSummary, run_sweep
+from .paper_runner import dask_runner
+from .runner import SweepError, SweepSummary, run_sweep
 from .space import ParameterGrid, ParameterSample, UniformRange
 from .store import CellOutcome, ResultStore, StoreError
 from .table import aggregate, export_table, result_rows
@@ -27,7 +28,7 @@ from .target import SweepTarget
 
 __all__ = [
     "cell_key", "make_cell", "ClusterError", "ClusterInfo", "connect", "Metric", "ModelFileTarget",
-    "PaperTarget", "fig9_cells", "run_paper_cell", "SweepSummary", "run_sweep", "ParameterGrid",
+    "PaperTarget", "fig9_cells", "run_paper_cell", "dask_runner", "SweepError", "SweepSummary", "run_sweep", "ParameterGrid",
     "ParameterSample", "UniformRange", "CellOutcome", "ResultStore", "StoreError", "aggregate",
     "export_table", "result_rows", "SweepTarget",
 ]

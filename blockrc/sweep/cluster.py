@@ -89,7 +89,7 @@ def connect(workers: Optional[int] = 2, scheduler: Optional[str] = None) -> Iter
                                      found=repr(workers))
             cluster = LocalCluster(
                 n_workers=int(workers), threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=logging.ERROR,
+                dashboard_address=":0", silence_logs=logging.ERROR,
             )
             client = Client(cluster)
         else:

@@ -24,7 +24,7 @@ from ..framework.context import Context
 from ..paper import PaperCase
 from ..paper.metrics import measure
 from ..paper import runs as paper_runs
-from ..paper.runs import CaseRun, build_scheme, run_case
+from ..paper.runs import CaseRun, build_scheme
 from ..robots.blocks import InverseDynamicsController
 from ..simulation import SimulationOptions, SimulationResult
 from .cells import Cell
@@ -106,13 +106,14 @@ def paper_options() -> SimulationOptions:
 
 def run_paper_cell(cell: Cell, case: Optional[PaperCase] = None,
                    options: Optional[SimulationOptions] = None) -> dict[str, Any]:
-    """One cell through :func:`blockrc.paper.runs.run_case` (builds its own diagram).
+    """One cell the reference way: :func:`blockrc.paper.sweep.run_cell` (a new diagram per run).
 
-    The reference the sweep target is checked against; returns ``CaseRun.to_dict()``.
+    The sweep target is checked against it; returns the cell plus ``max_error``,
+    ``via_error`` and ``via_error_per_cycle``.
     """
-    case = case_with_span(case or PaperCase.from_file(), cell["T"])
-    run, _ = run_case(case, cell["scheme"], cell["gamma"], cell["seed"], options=options)
-    return run.to_dict()
+    from ..paper.sweep import run_cell
+
+    return run_cell(dict(cell), case, options)
 
 
 class PaperTarget(SweepTarget):

@@ -8,6 +8,7 @@ so results of different models or cases never mix in one file.
 
 from __future__ import annotations
 
+import json
 from collections import OrderedDict
 from typing import Hashable, Iterable, Iterator
 
@@ -34,13 +35,15 @@ def open_for(store: ResultStore, target: SweepTarget, resume: bool) -> set[str]:
         The store holds results of another target, or holds results and
         ``resume`` is false.
     """
-    description = target.describe()
+    description = json.loads(json.dumps(target.describe(), sort_keys=True))  # as stored: tuples become lists
     existing = store.get_target()
     rows = store.count()
     if existing is not None and existing != description:
         raise StoreError(
             "the results store holds the results of a different sweep target",
-            found=str(store.path), expected=_short(description), hint=f"its target: {_short(existing)}; use another --store",
+            found=str(store.path), expected=_short(description),
+            hint=f"the store's target is {_short(existing)} and differs in {_differences(existing, description)}; "
+            "use another --store",
         )
     if rows and not resume:
         raise StoreError(
@@ -55,6 +58,19 @@ def open_for(store: ResultStore, target: SweepTarget, resume: bool) -> set[str]:
 def _short(description: dict) -> str:
     kind = description.get("kind")
     return f"{kind} {description.get('path', '')}".strip()
+
+
+def _differences(a: dict, b: dict, prefix: str = "") -> str:
+    """The names of the (nested) fields in which two descriptions differ, comma-separated."""
+    names = []
+    for key in sorted(set(a) | set(b)):
+        x, y = a.get(key), b.get(key)
+        if isinstance(x, dict) and isinstance(y, dict):
+            inner = _differences(x, y, f"{prefix}{key}.")
+            names += [inner] if inner else []
+        elif x != y:
+            names.append(f"{prefix}{key}")
+    return ", ".join(names)
 
 
 def pending_cells(cells: Iterable[Cell], done: set[str]) -> Iterator[Cell]:

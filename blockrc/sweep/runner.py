@@ -22,12 +22,16 @@ from typing import Any, Hashable, Iterable, Iterator, Optional, Union
 
 from tqdm import tqdm
 
-from ..errors import ParameterError
+from ..errors import BlockrcError, ParameterError
 from .cells import Cell, cell_key
 from .cluster import ClusterInfo, connect
 from .resume import grouped, open_for, pending_cells
 from .store import CellOutcome, ResultStore
 from .target import SweepTarget, run_group_task, worker_name
+
+class SweepError(BlockrcError, RuntimeError):
+    """A sweep could not deliver the results asked for (failed cells)."""
+
 
 #: Cells per group sent to a worker as one task (one batch call when the engine has it).
 DEFAULT_BATCH_SIZE = 5
@@ -56,6 +60,8 @@ class SweepSummary:
         The Dask cluster (``None`` when the sweep ran in-process).
     store : str
         The results store.
+    worker_s : float
+        Sum over the computed runs of their time on the workers [s].
     """
 
     cells: int
@@ -66,6 +72,7 @@ class SweepSummary:
     wall_s: float
     cluster: Optional[ClusterInfo]
     store: str
+    worker_s: float = 0.0
 
     @property
     def done(self) -> int:
@@ -88,6 +95,8 @@ class SweepSummary:
             ("cluster", where),
             ("cluster start", start),
             ("wall time", f"{self.wall_s:.2f} s for {self.computed} runs in {self.groups} tasks{rate}"),
+            ("worker time", f"{self.worker_s:.2f} s in total"
+             + (f", {self.worker_s / self.computed:.3f} s per run" if self.computed else "")),
             ("store", self.store),
         ]
         return "\n".join(f"{label:<14}{value}" for label, value in lines)
@@ -167,8 +176,9 @@ def run_sweep(
         else:
             with connect(workers, scheduler) as (dask_client, info):
                 counts, wall = _on_dask(dask_client, info, target, groups, db, n_pending, window, progress, use_batch)
-        computed, failed, n_groups = counts
-        return SweepSummary(n_cells, n_cells - n_pending, computed, failed, n_groups, wall, info, str(db.path))
+        computed, failed, n_groups, worker_s = counts
+        return SweepSummary(n_cells, n_cells - n_pending, computed, failed, n_groups, wall, info, str(db.path),
+                            worker_s)
     finally:
         if owns_store:
             db.close()
@@ -178,12 +188,13 @@ def _progress_bar(total: int, enabled: bool) -> tqdm:
     return tqdm(total=total, unit="run", desc="sweep", disable=not enabled, file=sys.stderr, dynamic_ncols=True)
 
 
-def _record(db: ResultStore, outcomes: list[CellOutcome], bar: tqdm, counts: list[int]) -> None:
+def _record(db: ResultStore, outcomes: list[CellOutcome], bar: tqdm, counts: list[float]) -> None:
     db.write(outcomes)
     failed = sum(1 for o in outcomes if not o.ok)
     counts[0] += len(outcomes)
     counts[1] += failed
     counts[2] += 1
+    counts[3] += sum(o.elapsed_s for o in outcomes)
     bar.update(len(outcomes))
     if counts[1]:
         bar.set_postfix(failed=counts[1], refresh=False)
@@ -192,23 +203,23 @@ def _record(db: ResultStore, outcomes: list[CellOutcome], bar: tqdm, counts: lis
 def _in_process(
     target: SweepTarget, groups: Iterator[tuple[Hashable, list[Cell]]], db: ResultStore, n_pending: int,
     progress: bool, use_batch: bool,
-) -> tuple[tuple[int, int, int], float]:
-    counts = [0, 0, 0]
+) -> tuple[tuple[int, int, int, float], float]:
+    counts: list[float] = [0, 0, 0, 0.0]
     start = time.perf_counter()
     with _progress_bar(n_pending, progress) as bar:
         for structure, cells in groups:
             _record(db, target.run_group(structure, cells, use_batch), bar, counts)
-    return (counts[0], counts[1], counts[2]), time.perf_counter() - start
+    return (int(counts[0]), int(counts[1]), int(counts[2]), counts[3]), time.perf_counter() - start
 
 
 def _on_dask(
     client: Any, info: ClusterInfo, target: SweepTarget, groups: Iterator[tuple[Hashable, list[Cell]]],
     db: ResultStore, n_pending: int, window: Optional[int], progress: bool, use_batch: bool,
-) -> tuple[tuple[int, int, int], float]:
+) -> tuple[tuple[int, int, int, float], float]:
     from distributed import as_completed
 
     window = int(window) if window else 2 * max(1, info.workers)
-    counts = [0, 0, 0]
+    counts: list[float] = [0, 0, 0, 0.0]
     start = time.perf_counter()
     shared_target = client.scatter(target, broadcast=True, hash=False)
     in_flight: dict[Any, list[Cell]] = {}
@@ -237,4 +248,4 @@ def _on_dask(
             following = submit()
             if following is not None:
                 queue.add(following)
-    return (counts[0], counts[1], counts[2]), time.perf_counter() - start
+    return (int(counts[0]), int(counts[1]), int(counts[2]), counts[3]), time.perf_counter() - start

@@ -68,3 +68,14 @@ def test_model_group_batched_equals_single_and_analytic(monkeypatch, cheap_model
         assert abs(b.metrics["final:y"] - s.metrics["final:y"]) <= 1e-12
         assert b.metrics["max_abs:gain.y"] == s.metrics["max_abs:gain.y"] == cell["gain.K"]
         assert b.metrics["final:y"] == pytest.approx(cell["gain.K"] * (1 - np.exp(-1.0 / 0.25)), rel=1e-6)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+def test_a_failing_cell_fails_alone_in_its_batch(cheap_model):
+    # rate.K = 1 / tau: a huge negative rate makes y overflow in that cell only
+    target = ModelFileTarget(cheap_model, ["final:y"])
+    cells = [{"rate.K": 2.0}, {"rate.K": -2000.0}, {"rate.K": 4.0}]
+    good, bad, other = target.run_group((), cells, use_batch=True)
+    assert bad.metrics is None and "not finite" in bad.error
+    assert good.error is None and good.metrics["final:y"] == pytest.approx(1 - np.exp(-2.0), rel=1e-6)
+    assert other.error is None and other.metrics["final:y"] == pytest.approx(1 - np.exp(-4.0), rel=1e-6)

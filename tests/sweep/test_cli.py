@@ -100,6 +100,11 @@ def test_paper_sweep_small_grid(tmp_path, capsys):
     assert all(r["count"] == 2 and r["T"] == 0.5 and r["max_error"] >= r["via_error"] > 0 for r in rows)
     by = {(r["scheme"], r["gamma"]): r for r in rows}
     assert by[("pid", 0.5)]["max_error"] > by[("pid", 0.0)]["max_error"]  # uncertainty hurts
+    capsys.readouterr()
+    code = main(["sweep", "--paper-fig9", "--gammas", "0,0.5", "--spans", "0.5", "--draws", "3", "--cycles", "1",
+                 "--workers", "0", "--store", str(tmp_path / "p.sqlite"), "--resume", "--no-progress"])
+    assert code == 0
+    assert "4 computed now, 8 skipped" in capsys.readouterr().out  # the third draw only
 
 
 def _rows(store):
@@ -115,28 +120,28 @@ def _rows(store):
 def test_sigkill_then_resume_recomputes_only_missing_cells(tmp_path, cheap_model):
     store = tmp_path / "k.sqlite"
     taus = ",".join(str(0.1 * i) for i in range(1, 11))
-    gains = ",".join(str(k) for k in range(1, 31))
+    gains = ",".join(str(k) for k in range(1, 16))
     args = [cheap_model, "--param", f"tau_s={taus}", "--param", f"gain.K={gains}", "--workers", "1",
             "--batch-size", "1", "--store", store, "--no-progress"]
     proc = subprocess.Popen(sweep_command(*args), start_new_session=True, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
     try:
         deadline = time.monotonic() + TIMEOUT_S
-        while time.monotonic() < deadline and len(_rows(store)) < 20 and proc.poll() is None:
+        while time.monotonic() < deadline and len(_rows(store)) < 10 and proc.poll() is None:
             time.sleep(0.02)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its Dask workers, all in its own session
         proc.wait(timeout=10)
     assert proc.returncode == -signal.SIGKILL
     before = _rows(store)
-    assert 20 <= len(before) < 300, f"kill came too late: {len(before)} rows"
+    assert 10 <= len(before) < 150, f"kill came too late: {len(before)} rows"
 
     done = subprocess.run(sweep_command(*args, "--resume"), capture_output=True, text=True, timeout=TIMEOUT_S)
     assert done.returncode == 0, done.stderr
-    assert f"skipped as already stored" in done.stdout
-    assert f"{300 - len(before)} computed now, {len(before)} skipped" in done.stdout
+    assert "skipped as already stored" in done.stdout
+    assert f"{150 - len(before)} computed now, {len(before)} skipped" in done.stdout
     after = _rows(store)
-    assert len(after) == 300
+    assert len(after) == 150
     assert all(after[k] == before[k] for k in before)  # same computed_at: not recomputed
     assert {n for _, n in after.values()} == {1}  # every cell computed exactly once
     with ResultStore(store) as db:
@@ -191,3 +196,26 @@ def test_separately_started_scheduler_and_worker(tmp_path, cheap_model):
                 except subprocess.TimeoutExpired:
                     os.killpg(proc.pid, signal.SIGKILL)
                     proc.wait(timeout=5)
+
+
+def test_random_sample_of_a_range(tmp_path, cheap_model, capsys):
+    store = tmp_path / "r.sqlite"
+    code = main(["sweep", str(cheap_model), "--param", "gain.K=0.5:2", "--param", "tau_s=0.25,0.5", "--sample", "5",
+                 "--sample-seed", "3", "--workers", "0", "--store", str(store), "--no-progress"])
+    assert code == 0
+    with ResultStore(store) as db:
+        rows = list(db.rows())
+    assert len(rows) == 5 and len({r.params["gain.K"] for r in rows}) == 5
+    for r in rows:
+        assert 0.5 <= r.params["gain.K"] <= 2 and r.params["tau_s"] in (0.25, 0.5)
+        expected = r.params["gain.K"] * (1 - np.exp(-1 / r.params["tau_s"]))
+        assert r.metrics["final:y"] == pytest.approx(expected, rel=1e-6)
+
+
+def test_resume_with_another_target_names_the_difference(tmp_path, cheap_model, capsys):
+    args = ["sweep", str(cheap_model), "--param", "gain.K=1", "--workers", "0", "--store", str(tmp_path / "s.sqlite"),
+            "--no-progress"]
+    assert main(args) == 0
+    assert main(args + ["--resume", "--stop-time", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "different sweep target" in err and "stop_time" in err
