@@ -49,6 +49,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--schemes", type=_name_list, metavar="S,..", default=["pid", "rc"],
                       help="schemes, pid and/or rc (default: both)")
     what.add_argument("--cycles", type=int, metavar="N", help="cycles per run (default: case file, 10)")
+    what.add_argument(
+        "--fast", action="store_true",
+        help="paper cells: compile each run whole to C (RK4, 4 ms step; blockrc.paper.runs.FAST_OPTIONS)",
+    )
     model = parser.add_argument_group("a model file")
     model.add_argument("--param", action="append", default=[], metavar="NAME=V1,V2|NAME=LOW:HIGH",
                        help="a swept parameter: a build() option, or 'block/path.param' (set on the context); "
@@ -112,11 +116,14 @@ def _target_and_cells(args: argparse.Namespace, model_options: Sequence[str]) ->
                 "--paper-fig9 takes no model file, --param, --sample or --metric",
                 hint="give either --paper-fig9 or MODEL.py --param NAME=V1,V2",
             )
-        target = PaperTarget()
+        from ..paper.runs import FAST_OPTIONS
+
+        options = FAST_OPTIONS if args.fast else None
+        target = PaperTarget(options=options)
         if args.cycles is not None:
             if args.cycles < 1:
                 raise CommandLineError("--cycles must be at least 1", option="--cycles", found=args.cycles)
-            target = PaperTarget(target.case.with_(cycles=int(args.cycles)))
+            target = PaperTarget(target.case.with_(cycles=int(args.cycles)), options)
         cells = fig9_cells(target.case, args.gammas, args.spans, args.draws, args.schemes)
         return target, cells, "fig9.sqlite"
     if args.model is None:
