@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 import zipfile
 from pathlib import Path
 
@@ -14,20 +12,6 @@ from blockrc.errors import FmuError
 from blockrc.fmi.importing import CoSimulationFmu, ModelExchangeFmu, fmu_block, live_instances, open_fmu
 from blockrc.fmi.importing.variables import group_variables
 
-
-def _fixtures():
-    name = "blockrc_test_lag_fmus"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / "fixtures" / "lag_fmus.py")
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-@pytest.fixture(scope="session")
-def fmus():
-    return _fixtures().build_lag_fmus()
 
 
 # ---------------------------------------------------------------- load-time faults

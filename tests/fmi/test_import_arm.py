@@ -34,16 +34,6 @@ def _load(path: Path):
     return module
 
 
-def _lag_fixtures():
-    name = "blockrc_test_lag_fmus"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / "fixtures" / "lag_fmus.py")
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
 @pytest.fixture(scope="module")
 def arm_fmus(tmp_path_factory):
     paths = {n: ROOT / "fmus" / f"{n}.fmu" for n in NAMES}
@@ -86,9 +76,9 @@ def test_arm_plant_has_the_native_ports(arm_fmus):
             np.testing.assert_array_equal(block.initial_discrete_state[1:], [0.3, -0.4, 0.1, 0.2])
 
 
-def test_wrong_fmu_is_refused(arm_fmus):
+def test_wrong_fmu_is_refused(arm_fmus, fmus):
     with pytest.raises(FmuError, match="does not have the arm's ports") as info:
-        arm_plant_from_fmu(_lag_fixtures().build_lag_fmus()["lag_fmi2"])
+        arm_plant_from_fmu(fmus["lag_fmi2"])
     assert "'u': 2" in info.value.context["found"]
 
 

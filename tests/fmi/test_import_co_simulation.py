@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import gc
-import importlib.util
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,20 +10,6 @@ import pytest
 from blockrc import Constant, DiagramBuilder, Gain, SimulationOptions, Simulator, Sine, StateSpace, Sum, ZeroOrderHold, simulate
 from blockrc.fmi.importing import CoSimulationFmu, fmu_block, live_instances
 
-
-def _fixtures():
-    name = "blockrc_test_lag_fmus"
-    if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / "fixtures" / "lag_fmus.py")
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        spec.loader.exec_module(module)
-    return sys.modules[name]
-
-
-@pytest.fixture(scope="session")
-def fmus():
-    return _fixtures().build_lag_fmus()
 
 
 VERSIONS = ["lag_fmi2", "lag_fmi3"]
