@@ -47,7 +47,7 @@ def prepare(run: RcRun, grid: np.ndarray, options: Optional[SimulationOptions] =
                     setup, q_on_grid)
 
 
-def prepare_build_and_first(run: RcRun, grid: np.ndarray) -> Prepared:
+def prepare_build_and_first(run: RcRun, grid: np.ndarray, options: Optional[SimulationOptions] = None) -> Prepared:
     """The timed call builds a new diagram and simulates it once (build, flatten, compile, run).
 
     Derived artefacts are cached per diagram object, so every call compiles afresh
@@ -56,10 +56,11 @@ def prepare_build_and_first(run: RcRun, grid: np.ndarray) -> Prepared:
     stop = run.stop_time_s
 
     def timed():
-        return simulate(build_diagram(), stop)
+        return simulate(build_diagram(), stop, options=options)
 
     def q_on_grid(result) -> np.ndarray:
         return np.asarray(result.sample("q", grid))
 
-    return Prepared(timed, ["build_scheme + simulate on a new diagram each run (warm process), default options"],
+    label = "default options" if options is None else f"rtol={options.rtol:g}, atol={options.atol:g}"
+    return Prepared(timed, [f"build_scheme + simulate on a new diagram each run (warm process), {label}"],
                     0.0, q_on_grid)

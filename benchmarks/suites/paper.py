@@ -95,7 +95,9 @@ def _blockrc_unrolled(run: RcRun, grid: np.ndarray) -> Prepared:
 def _blockrc_first(run: RcRun, grid: np.ndarray) -> Prepared:
     from ..rows import blockrc_row
 
-    prepared = blockrc_row.prepare_build_and_first(run, grid)
+    from blockrc.simulation import SimulationOptions
+
+    prepared = blockrc_row.prepare_build_and_first(run, grid, SimulationOptions(**BLOCKRC_TIGHT))
     return prepared
 
 
@@ -119,13 +121,17 @@ def _pathsim(run: RcRun, grid: np.ndarray) -> Prepared:
 
 ROWS: tuple[RowSpec, ...] = (
     RowSpec(FLOOR, "CasADi RK4 -> C -O3 (floor)", _floor),
-    RowSpec("blockrc", "blockrc simulate (default options)", _blockrc),
-    RowSpec("blockrc-tight", "blockrc simulate (rtol 1e-9, atol 1e-11)", _blockrc_tight),
-    RowSpec("blockrc-rk4", "blockrc whole run compiled (rk4, step 4 ms, C)", _blockrc_unrolled),
-    RowSpec("blockrc-first", "blockrc build + first simulate", _blockrc_first),
+    RowSpec("blockrc", "blockrc whole run compiled (rk4, step 4 ms, C)", _blockrc_unrolled),
+    RowSpec("blockrc-cvodes", "blockrc CVODES (rtol 1e-9, atol 1e-11)", _blockrc_tight),
+    RowSpec("blockrc-first", "blockrc build + first simulate (CVODES 1e-9)", _blockrc_first),
     RowSpec("scipy", "scipy solve_ivp DOP853 (one RHS)", _scipy),
     RowSpec("bdsim", "bdsim RK45", _bdsim),
     RowSpec("pathsim", "PathSim RKDP54", _pathsim),
+)
+#: Rows run only when asked for with --rows: blockrc at its default tolerances (rtol 1e-8) is
+#: about 2e-7 rad off on this case, above the benchmark's 1e-8 accuracy bar.
+EXTRA_ROWS: tuple[RowSpec, ...] = (
+    RowSpec("blockrc-default", "blockrc CVODES (default options)", _blockrc),
 )
 
 
@@ -258,7 +264,8 @@ def format_report(doc: dict[str, Any]) -> str:
 def add_arguments(parser: Any) -> None:
     parser.add_argument("--repeats", type=int, default=5, help="timed runs per row (median reported; default 5)")
     parser.add_argument("--rows", default=None, metavar="A,B",
-                        help="rows to run: " + ", ".join(s.key for s in ROWS) + " (default: all)")
+                        help="rows to run: " + ", ".join(s.key for s in ROWS + EXTRA_ROWS)
+                        + " (default: all but " + ", ".join(s.key for s in EXTRA_ROWS) + ")")
     parser.add_argument("--json", type=Path, default=None, metavar="FILE",
                         help="write the JSON here (default benchmarks/results/latest.json)")
 
@@ -267,7 +274,7 @@ def select_rows(keys: Optional[str]) -> list[RowSpec]:
     if not keys:
         return list(ROWS)
     wanted = [k.strip() for k in keys.split(",") if k.strip()]
-    known = {s.key: s for s in ROWS}
+    known = {s.key: s for s in ROWS + EXTRA_ROWS}
     unknown = [k for k in wanted if k not in known]
     if unknown:
         from blockrc.errors import ParameterError
