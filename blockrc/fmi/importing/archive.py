@@ -82,7 +82,10 @@ class FmuArchive:
         self.path = Path(path).resolve()
         self.label = self.path.name
         if not self.path.is_file():
-            raise FmuError("FMU file not found", fmu=str(path), hint="check the path (relative paths start at the working folder)")
+            hint = "check the path (relative paths start at the working folder)"
+            if self.path.parent.name == "fmus":
+                hint += "; the paper's FMUs are built by `make -C fmus` (or `blockrc export`)"
+            raise FmuError("FMU file not found", fmu=str(path), hint=hint)
         if not zipfile.is_zipfile(self.path):
             with open(self.path, "rb") as fh:
                 head = fh.read(16)
