@@ -212,6 +212,22 @@ def _in_process(
     return (int(counts[0]), int(counts[1]), int(counts[2]), counts[3]), time.perf_counter() - start
 
 
+def _interleaved(groups: Iterator[tuple[Hashable, list[Cell]]]) -> Iterator[tuple[Hashable, list[Cell]]]:
+    """The groups, one structure after another in turn (A1 B1 C1 A2 B2 C2 ...)."""
+    buckets: dict[Hashable, list[list[Cell]]] = {}
+    for structure, cells in groups:
+        buckets.setdefault(structure, []).append(cells)
+    queues = [(structure, iter(lists)) for structure, lists in buckets.items()]
+    while queues:
+        still = []
+        for structure, it in queues:
+            cells = next(it, None)
+            if cells is not None:
+                yield structure, cells
+                still.append((structure, it))
+        queues = still
+
+
 def _on_dask(
     client: Any, info: ClusterInfo, target: SweepTarget, groups: Iterator[tuple[Hashable, list[Cell]]],
     db: ResultStore, n_pending: int, window: Optional[int], progress: bool, use_batch: bool,
@@ -223,13 +239,24 @@ def _on_dask(
     start = time.perf_counter()
     shared_target = client.scatter(target, broadcast=True, hash=False)
     in_flight: dict[Any, list[Cell]] = {}
+    # each structure (diagram) prefers one worker, so that it is built and compiled once
+    # in the whole sweep, not once per worker; the structures are interleaved so that
+    # every worker has work from the start (the scheduler may still move tasks)
+    addresses = sorted(client.scheduler_info().get("workers", {}))
+    home: dict[Hashable, str] = {}
+    order = _interleaved(groups)
 
     def submit() -> Optional[Any]:
         try:
-            structure, cells = next(groups)
+            structure, cells = next(order)
         except StopIteration:
             return None
-        future = client.submit(run_group_task, shared_target, structure, cells, use_batch, pure=False)
+        extra: dict[str, Any] = {}
+        if addresses:
+            if structure not in home:
+                home[structure] = addresses[len(home) % len(addresses)]
+            extra = {"workers": [home[structure]], "allow_other_workers": True}
+        future = client.submit(run_group_task, shared_target, structure, cells, use_batch, pure=False, **extra)
         in_flight[future] = cells
         return future
 
