@@ -82,10 +82,9 @@ def simulate_batch(
                 )
             ta, tb = spans[0]
             hists = [sim._history_vector(ta, tb) for sim in sims]
-            stack = lambda parts: np.column_stack(parts) if parts[0].size else np.zeros((0, len(parts)))  # noqa: E731
             intervals = engine.integrate_batch(
-                ta, tb, stack([s._xc for s in sims]), stack([s._held for s in sims]), stack(hists),
-                stack([s._p for s in sims]), stack([s._ext for s in sims]),
+                ta, tb, _columns([s._xc for s in sims]), _columns([s._held for s in sims]), _columns(hists),
+                _columns([s._p for s in sims]), _columns([s._ext for s in sims]),
             )
             for index, (sim, hist, (times, xs, sig)) in enumerate(zip(sims, hists, intervals)):
                 sim._accept(ta, tb, hist, times, xs, sig)
@@ -104,11 +103,15 @@ def _unrolled_batch(sims: list[Simulator], stop: float) -> list[SimulationResult
     run = unrolled_run(sims[0], stop)
     for sim in sims:
         sim._initialize()
-    stack = lambda parts: np.column_stack(parts) if parts[0].size else np.zeros((0, len(parts)))  # noqa: E731
-    args = [stack([getattr(s, name) for s in sims]) for name in ("_xc", "_xdv", "_held", "_p", "_ext")]
+    args = [_columns([getattr(s, name) for s in sims]) for name in ("_xc", "_xdv", "_held", "_p", "_ext")]
     out = [np.asarray(v) for v in run.mapped(len(sims))(*args)]
     nx, ns, k = sims[0].layout.nx, sims[0].layout.n_signals, len(run.times)
     for i, sim in enumerate(sims):
         xs, sig = out[0][:, i * k : (i + 1) * k], out[1][:, i * k : (i + 1) * k]
         sim._fill_unrolled(run, xs.reshape(nx, k), sig.reshape(ns, k), out[2][:, i], out[3][:, i], out[4][:, i])
     return [sim.result for sim in sims]
+
+
+def _columns(parts: list[np.ndarray]) -> np.ndarray:
+    """One column per run (an empty vector gives a 0 x n array)."""
+    return np.column_stack(parts) if parts[0].size else np.zeros((0, len(parts)))

@@ -52,7 +52,7 @@ class CompiledEngine:
         par = ca.vertcat(ta, h, rest)
         xdot = fused.ode_fn(ta + h * tau, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
         rhs = ca.Function("blockrc_rhs", [tau, fused.xc, par], [h * xdot], ["t", "x", "p"], ["ode"])
-        if options.jit:
+        if options.jit and method != "rk4":  # rk4 runs compile their own whole-run function
             rhs, _, signals_map = compile_functions([rhs, rhs.jacobian(), signals_map], self._stem)
         self.signals_map = signals_map
         if layout.nx and method != "rk4":  # rk4 runs are unrolled (blockrc.simulation.unrolled)

@@ -39,7 +39,7 @@ from .codegen import compile_functions, compile_library
 from .engines import CompiledEngine
 from .history import fit_matrix
 from .options import SimulationOptions
-from .simulator import Simulator
+from .simulator import Simulator, _cached
 
 
 #: Flags for the run's glue code (long, straight-line; optimising it costs minutes of gcc).
@@ -230,25 +230,16 @@ class UnrolledRun:
 
 def unrolled_run(sim: Simulator, stop: float) -> UnrolledRun:
     """The (cached) unrolled run of ``sim``'s diagram over ``[sim.time, stop]``."""
-    from .simulator import _cached
-
     o = sim.options
     key = ("unrolled", float(sim.context.time), float(stop), o.nodes, o.step_s, o.max_interval_s, o.jit)
     return _cached(sim.diagram, key, lambda: UnrolledRun(sim.diagram, float(sim.context.time), float(stop), o))
 
 
-def check_unrollable(sim: Simulator) -> Optional[str]:
-    """Why ``sim``'s diagram cannot be unrolled (None if it can)."""
+def raise_if_not_unrollable(sim: Simulator) -> None:
+    """Raise unless every block of ``sim``'s diagram is symbolic (needed to trace the run)."""
     bad = [leaf.path for leaf in sim.flat.leaves if not leaf.block.symbolic]
     if bad:
-        return f"non-symbolic blocks: {bad[:5]}"
-    return None
-
-
-def raise_if_not_unrollable(sim: Simulator) -> None:
-    reason = check_unrollable(sim)
-    if reason is not None:
         raise SimulationError(
             "method='rk4' compiles the whole run and needs every block to be symbolic",
-            found=reason, hint="use method='bdf' (CVODES) or the interpreted path",
+            found=f"non-symbolic blocks: {bad[:5]}", hint="use method='bdf' (CVODES) or the interpreted path",
         )

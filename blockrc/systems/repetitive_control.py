@@ -11,6 +11,7 @@ from ..blocks import FIR, Delay, Enable, Gain, InternalModel, SequenceSource, Su
 from ..blocks._checks import check_int, check_real
 from ..errors import DiagramError, ParameterError
 from ..framework.diagram import Diagram, DiagramBuilder
+from ..framework.ports import PortRef
 from ..splines import cyclic_control_points, fir_coefficients, via_point_lag
 
 
@@ -118,24 +119,72 @@ def repetitive_control(
     -------
     Diagram
     """
+    T = check_real(knot_span_s, name, "knot_span_s", positive=True)
+    b = DiagramBuilder(name)
+    loop = b.add(plant_loop)
+    ports = add_learning_loop(b, via_points, T, degree, r, check_real(kp, name, "kp"), enable_at_s, correction_shift)
+    b.connect(loop.output(measured_output), ports.measured)
+    b.connect(ports.control_points, loop.input(control_input))
+    for out in plant_loop.output_names:
+        b.export_output(loop.output(out), out)
+    b.export_output(ports.error, "e")
+    b.export_output(ports.control_points, "p")
+    return b.build()
+
+
+@dataclass(frozen=True)
+class LearningLoopPorts:
+    """Where :func:`add_learning_loop` connects to the plant loop.
+
+    Attributes
+    ----------
+    measured : PortRef
+        Input: the measured output ``y``, sampled at ``k T``.
+    control_points : PortRef
+        Output: the control points for the generator (held).
+    error : PortRef
+        Output: the via-point error ``e_k`` (held).
+    """
+
+    measured: PortRef
+    control_points: PortRef
+    error: PortRef
+
+
+def add_learning_loop(
+    b: DiagramBuilder,
+    via_points: np.ndarray,
+    knot_span_s: float,
+    degree: int,
+    r: Optional[int],
+    kp: float,
+    enable_at_s: float,
+    correction_shift: int = 0,
+) -> LearningLoopPorts:
+    """Add the discrete part of Fig. 2 to ``b`` (see :func:`repetitive_control`).
+
+    Adds the blocks ``via_points``, ``via_points_ahead``, ``sampler``, ``error``,
+    ``enable``, ``kp``, ``sync_delay`` (when needed), ``internal_model``,
+    ``corrected`` and ``fir``, wired with the synchronising delays of
+    :func:`rc_timing`, and returns the ports that meet the plant loop: a diagram
+    that keeps the plant outside (an exported controller) uses it as well as
+    :func:`repetitive_control`.
+    """
     via = np.atleast_2d(np.asarray(via_points, dtype=float))
     width, n_points = via.shape
-    T = check_real(knot_span_s, name, "knot_span_s", positive=True)
+    T = knot_span_s
     h, r_eff = _fir(via, degree, r)
     timing = rc_timing(n_points, degree, r_eff, correction_shift)
     past = np.stack([via[:, (timing.advance - l) % n_points] for l in range(2 * r_eff, 0, -1)])  # oldest first
-    b = DiagramBuilder(name)
-    loop = b.add(plant_loop)
     ref_now = b.add(SequenceSource("via_points", via, T))
     ref_ahead = b.add(SequenceSource("via_points_ahead", via, T, shift=timing.advance))
     sampler = b.add(ZeroOrderHold("sampler", T, width=width))
     err = b.add(Sum("error", "+-", width=width))
     gate = b.add(Enable("enable", T, enable_at_s, width=width))
-    gain = b.add(Gain("kp", check_real(kp, name, "kp"), width=width))
+    gain = b.add(Gain("kp", kp, width=width))
     im = b.add(InternalModel("internal_model", n_points, T, width=width))
     corrected = b.add(Sum("corrected", "++", width=width))
     fir = b.add(FIR("fir", h, T, width=width, initial_inputs=past.reshape(-1)))
-    b.connect(loop.output(measured_output), sampler.input("u"))
     b.connect(ref_now.output("y"), err.input("u0"))
     b.connect(sampler.output("y"), err.input("u1"))
     b.connect(err.output("y"), gate.input("u"))
@@ -149,12 +198,7 @@ def repetitive_control(
     b.connect(ref_ahead.output("y"), corrected.input("u0"))
     b.connect(im.output("y"), corrected.input("u1"))
     b.connect(corrected.output("y"), fir.input("u"))
-    b.connect(fir.output("y"), loop.input(control_input))
-    for out in plant_loop.output_names:
-        b.export_output(loop.output(out), out)
-    b.export_output(err.output("y"), "e")
-    b.export_output(fir.output("y"), "p")
-    return b.build()
+    return LearningLoopPorts(sampler.input("u"), fir.output("y"), err.output("y"))
 
 
 def _fir(via: np.ndarray, degree: int, r: Optional[int]) -> tuple[np.ndarray, int]:
