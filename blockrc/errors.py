@@ -78,6 +78,14 @@ class BlockDefinitionError(BlockrcError, TypeError):
     """A block declares or computes something inconsistent with its declarations."""
 
 
+class BlockOwnershipError(DiagramError):
+    """A leaf block was added to a second diagram builder."""
+
+
+class FrozenBlockError(BlockDefinitionError):
+    """A ``declare_*`` method was called on a block of a built diagram."""
+
+
 class SymbolicError(BlockrcError, TypeError):
     """A block's callback could not be evaluated on CasADi symbols."""
 
@@ -98,6 +106,19 @@ class NonFiniteValueError(SimulationError, ArithmeticError):
 
 class SolverError(SimulationError):
     """The integrator failed to advance."""
+
+
+class EventError(SimulationError):
+    """State or time events could not be handled."""
+
+
+class ZenoError(EventError):
+    """Events accumulate: ever shorter gaps between state events (Zeno behaviour,
+    chattering). Raised at the time it happens, never a hang."""
+
+
+class EventIterationError(EventError):
+    """Events at one instant did not settle after the allowed number of iterations."""
 
 
 class FmuError(BlockrcError, RuntimeError):

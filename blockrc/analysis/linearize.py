@@ -165,7 +165,7 @@ def linearize(
     xc, xd, p, ext = _operating_vectors(diagram, layout, context, inputs)
     in_names, out_names, out_slices = _io(diagram, layout)
     if not flat.rates:
-        return _continuous(fused, layout, float(time_s), xc, p, ext, in_names, out_names, out_slices, diagram.name)
+        return _continuous(fused, layout, float(time_s), xc, xd, p, ext, in_names, out_names, out_slices, diagram.name)
     if layout.nx:
         cont = [leaf.path for leaf in flat.leaves if layout.xc[leaf.index].stop > layout.xc[leaf.index].start]
         raise DiagramError(
@@ -178,19 +178,20 @@ def linearize(
 
 
 def _continuous(
-    fused: FusedSystem, layout: Layout, t0: float, xc: np.ndarray, p: np.ndarray, ext: np.ndarray,
+    fused: FusedSystem, layout: Layout, t0: float, xc: np.ndarray, xd: np.ndarray, p: np.ndarray, ext: np.ndarray,
     in_names: list[str], out_names: list[str], out_slices: list[slice], name: str,
 ) -> control.StateSpace:
     held = np.zeros(layout.n_held)
     hist = np.zeros(layout.n_history)
-    f = fused.ode_fn(fused.t, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
-    sig = fused.signals_fn(fused.t, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
+    args = [fused.t, fused.xc, fused.xd, fused.held, fused.hist, fused.p, fused.ext]
+    f = fused.ode_fn(*args)
+    sig = fused.signals_fn(*args)
     y = ca.vertcat(*[sig[sl.start : sl.stop] for sl in out_slices]) if out_slices else ca.SX.zeros(0, 1)
     jac = ca.Function(
-        "linearize_continuous", [fused.t, fused.xc, fused.held, fused.hist, fused.p, fused.ext],
+        "linearize_continuous", args,
         [ca.jacobian(f, fused.xc), ca.jacobian(f, fused.ext), ca.jacobian(y, fused.xc), ca.jacobian(y, fused.ext)],
     )
-    a, b, c, d = (np.asarray(m, dtype=float) for m in jac(t0, xc, held, hist, p, ext))
+    a, b, c, d = (np.asarray(m, dtype=float) for m in jac(t0, xc, xd, held, hist, p, ext))
     state_names = [f"x{i}" for i in range(layout.nx)]
     for leaf in fused.flat.leaves:
         sl = layout.xc[leaf.index]

@@ -26,7 +26,8 @@ from typing import Any, Callable, NamedTuple, Optional, Sequence, Union
 
 import numpy as np
 
-from ..errors import BlockDefinitionError, DiagramError, ParameterError, UnknownPortError
+from ..errors import BlockDefinitionError, BlockOwnershipError, DiagramError, FrozenBlockError, ParameterError, UnknownPortError
+from .events import Direction, RunResource, TimeEvent, Witness
 from .ports import DelayedInput, InputPort, OutputPort, PortRef, SameAs
 from .sample_time import Constant, Continuous, Inherited, Periodic, SampleTime, TimeLike
 
@@ -45,10 +46,23 @@ def check_name(name: str, what: str) -> str:
 
 
 class BlockState(NamedTuple):
-    """A block's state as seen by its callbacks: continuous and discrete parts."""
+    """A block's state as seen by its callbacks.
+
+    Attributes
+    ----------
+    continuous, discrete : column vectors
+        The continuous and discrete state.
+    resource : object or None
+        The handle of the block's run resource (:meth:`LeafBlock.declare_run_resource`).
+    fired : vector or None
+        In a witness's ``reset``/``update``: 1 for each element of the guard that
+        crossed, 0 for the others; otherwise None.
+    """
 
     continuous: Any
     discrete: Any
+    resource: Any = None
+    fired: Any = None
 
 
 def as_vector(value: Any, what: str, block: str) -> np.ndarray:
@@ -127,10 +141,40 @@ class LeafBlock(Block):
         self._derivative: Optional[Callable[..., Any]] = None
         self._update: Optional[Callable[..., Any]] = None
         self._sample_time: SampleTime = Inherited()
+        self._witnesses: list[Witness] = []
+        self._time_events: list[TimeEvent] = []
+        self._resource: Optional[RunResource] = None
+        self._owner: Optional[str] = None  # the builder that took the block
+        self._owner_token: Optional[object] = None
+        self._frozen = False
+
+    # ----------------------------------------------------------- ownership
+    def _take(self, builder_name: str, token: object) -> None:
+        """Called by :meth:`DiagramBuilder.add`: the block now belongs to that builder."""
+        if self._owner is not None and self._owner_token is not token:
+            raise BlockOwnershipError(
+                "block already belongs to another diagram builder",
+                block=self.name, expected="a new block object per diagram",
+                found=f"added to {self._owner!r} before", hint="construct a second block instead of reusing this one",
+            )
+        self._owner, self._owner_token = builder_name, token
+
+    def _freeze(self) -> None:
+        """Called when the diagram holding the block is built: declarations close."""
+        self._frozen = True
+
+    def _check_open(self, what: str) -> None:
+        if getattr(self, "_frozen", False):
+            raise FrozenBlockError(
+                f"cannot {what}: the block is part of a built diagram and is immutable",
+                block=self.name, found=f"owned by diagram {self._owner!r}",
+                hint="declare everything in the block's constructor",
+            )
 
     # ----------------------------------------------------------- declarations
     def declare_input(self, name: str, width: Optional[int] = 1) -> InputPort:
         """Declare an input port of ``width`` (None: the source's width)."""
+        self._check_open("declare input")
         check_name(name, "port")
         if name in self.input_names:
             raise DiagramError("duplicate input port name", block=self.name, port=name)
@@ -156,6 +200,7 @@ class LeafBlock(Block):
             Input ports (names; ``"name@delay"`` for a delayed read) the output
             depends on directly. ``()`` for no feedthrough.
         """
+        self._check_open("declare output")
         check_name(name, "port")
         if name in self.output_names:
             raise DiagramError("duplicate output port name", block=self.name, port=name)
@@ -187,6 +232,7 @@ class LeafBlock(Block):
         Returns the index of the delayed value in the callbacks' ``u`` tuple. It is
         referred to as ``"port_name@delay"`` in ``depends_on``.
         """
+        self._check_open("declare delayed input")
         index = self._input_index(port_name)
         delay = float(delay_s)
         if not delay > 0:
@@ -198,6 +244,7 @@ class LeafBlock(Block):
 
     def declare_continuous_state(self, initial: Any, derivative: Callable[..., Any]) -> None:
         """Declare continuous state with initial value and ``derivative(t, x, u, p)``."""
+        self._check_open("declare continuous state")
         if isinstance(self._sample_time, Periodic):
             raise BlockDefinitionError("a block is either continuous or periodic", block=self.name)
         self._xc0 = as_vector(initial, "initial continuous state", self.name)
@@ -206,6 +253,7 @@ class LeafBlock(Block):
 
     def declare_discrete_state(self, initial: Any) -> None:
         """Declare the discrete state's initial value."""
+        self._check_open("declare discrete state")
         self._xd0 = as_vector(initial, "initial discrete state", self.name)
 
     def declare_periodic_update(
@@ -215,6 +263,7 @@ class LeafBlock(Block):
 
         Outputs of a periodic block are evaluated at its hits and held in between.
         """
+        self._check_open("declare periodic update")
         if self._xc0.size:
             raise BlockDefinitionError("a block is either continuous or periodic", block=self.name)
         self._sample_time = Periodic(period_s, offset_s)
@@ -222,12 +271,14 @@ class LeafBlock(Block):
 
     def declare_sample_time(self, sample_time: SampleTime) -> None:
         """Set the sample time of a stateless block (Continuous, Inherited, Constant)."""
+        self._check_open("declare sample time")
         if not isinstance(sample_time, (Continuous, Inherited, Constant, Periodic)):
             raise BlockDefinitionError("unknown sample time", block=self.name, found=repr(sample_time))
         self._sample_time = sample_time
 
     def declare_parameter(self, name: str, value: Any) -> None:
         """Declare a numeric parameter (scalar, vector or matrix), tunable per context."""
+        self._check_open("declare parameter")
         check_name(name, "parameter")
         try:
             arr = np.array(value, dtype=float)
@@ -236,6 +287,103 @@ class LeafBlock(Block):
         if arr.ndim > 2:
             raise ParameterError("parameter must have at most 2 dimensions", block=self.name, parameter=name, found=arr.shape)
         self._parameters[name] = arr
+
+    def declare_witness(
+        self,
+        name: str,
+        guard: Callable[..., Any],
+        direction: Union[str, Direction] = "both",
+        *,
+        width: Union[int, SameAs] = 1,
+        reset: Optional[Callable[..., Any]] = None,
+        update: Optional[Callable[..., Any]] = None,
+    ) -> Witness:
+        """Declare a zero-crossing function ``g(t, x, u, p)`` (a state event).
+
+        The scheduler locates each crossing of an element of ``g`` in ``direction``
+        (``"rising"``: negative to zero or positive, ``"falling"``, ``"both"``),
+        ends the integration there and applies ``reset(t, x, u, p)`` (new
+        continuous state) and/or ``update(t, x, u, p)`` (new discrete state), with
+        ``x.fired`` marking the elements that crossed. With neither, the crossing
+        only ends an integration interval (a corner the solver must not step over).
+        Only continuous and inherited blocks may declare witnesses.
+
+        Parameters
+        ----------
+        name : str
+            Unique within the block; used in ``result.events``.
+        width : int or SameAs
+            Number of elements of ``g`` (``SameAs("u")``: the width of input ``u``).
+        """
+        self._check_open("declare witness")
+        check_name(name, "witness")
+        if name in {w.name for w in self._witnesses} | {e.name for e in self._time_events}:
+            raise DiagramError("duplicate event name", block=self.name, found=name)
+        try:
+            direction = Direction(direction)
+        except ValueError as exc:
+            raise BlockDefinitionError(
+                "unknown witness direction", block=self.name, expected="'rising', 'falling' or 'both'", found=repr(direction)
+            ) from exc
+        if isinstance(width, SameAs):
+            if width.input_name not in self.input_names:
+                raise UnknownPortError("witness width refers to an unknown input", block=self.name, port=width.input_name)
+        else:
+            width = self._check_width(width, name)
+        for what, cb in (("guard", guard), ("reset", reset), ("update", update)):
+            if cb is not None and not callable(cb):
+                raise BlockDefinitionError(f"witness {what} must be callable", block=self.name, found=repr(cb))
+        witness = Witness(name, guard, direction, width, reset, update)
+        self._witnesses.append(witness)
+        return witness
+
+    def declare_time_event(
+        self,
+        name: str,
+        next_time: Callable[..., Any],
+        *,
+        reset: Optional[Callable[..., Any]] = None,
+        update: Optional[Callable[..., Any]] = None,
+    ) -> TimeEvent:
+        """Declare a time event: the block announces its next event instant.
+
+        ``next_time(t, x, p)`` returns the next instant [s] at which ``reset`` and/or
+        ``update`` (as for :meth:`declare_witness`) apply, or ``inf`` for none. It
+        is called at the start of a run and after every event instant; an instant
+        at or before the current time fires at once. The scheduler lands on the
+        announced instant exactly (it ends an integration interval there).
+        """
+        self._check_open("declare time event")
+        check_name(name, "time event")
+        if name in {w.name for w in self._witnesses} | {e.name for e in self._time_events}:
+            raise DiagramError("duplicate event name", block=self.name, found=name)
+        for what, cb in (("next_time", next_time), ("reset", reset), ("update", update)):
+            if cb is not None and not callable(cb):
+                raise BlockDefinitionError(f"time event {what} must be callable", block=self.name, found=repr(cb))
+        event = TimeEvent(name, next_time, reset, update)
+        self._time_events.append(event)
+        return event
+
+    def declare_run_resource(self, open: Callable[[float, dict[str, Any]], Any], close: Optional[Callable[[Any], None]] = None) -> None:
+        """Declare something opened once per run (an FMU instance, a file, ...).
+
+        ``open(start_time_s, p)`` is called when a run starts, with the run's
+        parameter values of this block; its handle reaches the callbacks as
+        ``x.resource``. ``close(handle)`` is called exactly once when the run
+        ends, fails or is interrupted. Only non-symbolic blocks can hold resources
+        (a CasADi expression cannot call into them).
+        """
+        self._check_open("declare run resource")
+        if self.symbolic:
+            raise BlockDefinitionError(
+                "a symbolic block cannot hold a run resource", block=self.name,
+                hint="construct the block with symbolic=False",
+            )
+        if self._resource is not None:
+            raise BlockDefinitionError("a block holds at most one run resource", block=self.name)
+        if not callable(open) or (close is not None and not callable(close)):
+            raise BlockDefinitionError("run resource open/close must be callable", block=self.name)
+        self._resource = RunResource(open, close)
 
     # ----------------------------------------------------------- queries
     @property
@@ -288,6 +436,21 @@ class LeafBlock(Block):
     @property
     def update_callback(self) -> Optional[Callable[..., Any]]:
         return self._update
+
+    @property
+    def witnesses(self) -> tuple[Witness, ...]:
+        """The declared zero-crossing functions."""
+        return tuple(self._witnesses)
+
+    @property
+    def time_events(self) -> tuple[TimeEvent, ...]:
+        """The declared time events."""
+        return tuple(self._time_events)
+
+    @property
+    def run_resource(self) -> Optional[RunResource]:
+        """The declared run resource, if any."""
+        return self._resource
 
     @property
     def is_periodic(self) -> bool:

@@ -28,6 +28,10 @@ class Context:
     """
 
     def __init__(self, diagram: "Diagram") -> None:
+        from .diagram import Diagram
+
+        if not isinstance(diagram, Diagram):
+            raise DiagramError("a context belongs to a built Diagram", found=type(diagram).__name__)
         self.diagram = diagram
         flat = diagram.flat
         self.time = 0.0
@@ -35,6 +39,9 @@ class Context:
         self._xd = [leaf.block.initial_discrete_state for leaf in flat.leaves]
         self._params = [leaf.block.parameters for leaf in flat.leaves]
         self._fixed: dict[str, np.ndarray] = {}
+        #: The schedule of a run this context was snapshotted from (held outputs,
+        #: delay histories, pending events), or None for a fresh start.
+        self.run_state: Any = None
 
     # ------------------------------------------------------------ states
     def get_continuous_state(self, path: str) -> np.ndarray:
@@ -95,6 +102,7 @@ class Context:
         new._xd = [np.array(x, dtype=float) for x in self._xd]
         new._params = [{k: np.array(v, dtype=float) for k, v in params.items()} for params in self._params]
         new._fixed = {k: np.array(v, dtype=float) for k, v in self._fixed.items()}
+        new.run_state = None if self.run_state is None else self.run_state.copy()
         return new
 
     # ------------------------------------------------------------ helpers

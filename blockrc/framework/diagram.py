@@ -163,6 +163,8 @@ class DiagramBuilder:
             raise DuplicateNameError(
                 "two blocks with the same name", block=f"{self.name}/{block.name}", hint="give each block a unique name"
             )
+        if isinstance(block, LeafBlock):
+            block._take(self.name, self)
         self._blocks[block.name] = block
         return block
 
@@ -243,6 +245,9 @@ class DiagramBuilder:
         # Validate widths, feedthrough and loops now. A diagram with exported inputs
         # may leave widths open until it is embedded (its parent checks again).
         FlatSystem(diagram, lenient=bool(self._exported_inputs))
+        for block in self._blocks.values():
+            if isinstance(block, LeafBlock):
+                block._freeze()
         self._built = True
         return diagram
 

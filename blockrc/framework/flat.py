@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Optional, Union
 
 import networkx as nx
 
-from ..errors import AlgebraicLoopError, DiagramError, ShapeMismatchError
+from ..errors import AlgebraicLoopError, BlockDefinitionError, DiagramError, ShapeMismatchError
 from .block import Block, LeafBlock
 from .ports import PortRef, SameAs
 from .sample_time import Constant, Continuous, Inherited, Periodic, TickClock
@@ -39,6 +39,8 @@ class Leaf:
     input_signals: list[int] = field(default_factory=list)
     #: Index into FlatSystem.rates, or None if not periodic.
     rate: Optional[int] = None
+    #: Number of elements of each declared witness.
+    witness_widths: list[int] = field(default_factory=list)
 
     @property
     def is_periodic(self) -> bool:
@@ -254,6 +256,16 @@ class FlatSystem:
                     raise ShapeMismatchError("cannot infer the width of an output port", block=leaf.path, port=p.name,
                                              hint="give the width explicitly")
                 leaf.output_widths.append(w)
+            for wit in leaf.block.witnesses:
+                w = wit.width
+                if isinstance(w, SameAs):
+                    w = leaf.input_widths[leaf.block.input_names.index(w.input_name)]
+                leaf.witness_widths.append(w)
+            if (leaf.block.witnesses or leaf.block.time_events) and isinstance(leaf.block.sample_time, Periodic):
+                raise BlockDefinitionError(
+                    "a periodic block cannot declare witnesses or time events", block=leaf.path,
+                    hint="declare them on a continuous or inherited block; periodic blocks act at their hits",
+                )
         self._src_of = src_of
         self._ext_w = ext_w
 

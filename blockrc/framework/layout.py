@@ -12,7 +12,28 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flat import FlatSystem
+from .events import Direction, TimeEvent, Witness
 from .ports import DelayedInput
+
+
+@dataclass(frozen=True)
+class WitnessSlot:
+    """One declared witness: which leaf, which witness, its slice of the guard vector."""
+
+    leaf: int
+    k: int  # index among the leaf's witnesses
+    spec: Witness
+    elements: slice  # slice of the flat vector of guard values
+
+
+@dataclass(frozen=True)
+class TimeEventSlot:
+    """One declared time event: which leaf, which event, its index."""
+
+    leaf: int
+    k: int
+    spec: TimeEvent
+    index: int
 
 
 @dataclass(frozen=True)
@@ -89,6 +110,27 @@ class Layout:
                 self.delays.append(DelaySlot(leaf.index, k, spec, w, slice(off, off + size)))
                 off += size
         self.n_history = off
+        self.witnesses: list[WitnessSlot] = []
+        off = 0
+        rising, falling = [], []
+        for leaf in flat.leaves:
+            for k, spec in enumerate(leaf.block.witnesses):
+                w = leaf.witness_widths[k]
+                self.witnesses.append(WitnessSlot(leaf.index, k, spec, slice(off, off + w)))
+                rising += [spec.direction.allows_rising] * w
+                falling += [spec.direction.allows_falling] * w
+                off += w
+        #: Number of guard elements, and per element whether rising / falling crossings fire.
+        self.n_witness = off
+        self.witness_rising = np.array(rising, dtype=bool)
+        self.witness_falling = np.array(falling, dtype=bool)
+        self.time_events: list[TimeEventSlot] = []
+        for leaf in flat.leaves:
+            for k, spec in enumerate(leaf.block.time_events):
+                self.time_events.append(TimeEventSlot(leaf.index, k, spec, len(self.time_events)))
+        self.n_time_events = len(self.time_events)
+        #: Leaves holding a run resource.
+        self.resource_leaves = [leaf.index for leaf in flat.leaves if leaf.block.run_resource is not None]
         self.continuous_leaves = [leaf.index for leaf in flat.leaves if self.xc[leaf.index].stop > self.xc[leaf.index].start]
 
     def pack_params(self, leaf: int, values: dict[str, np.ndarray]) -> np.ndarray:

@@ -15,13 +15,13 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import DiagramError, SimulationError
 from ..framework.context import Context
 from ..framework.diagram import Diagram
 from .engines import CompiledEngine
 from .options import SimulationOptions
 from .result import SimulationResult
-from .simulator import Simulator
+from .simulator import Simulator, check_time
 
 
 def simulate_batch(
@@ -50,29 +50,33 @@ def simulate_batch(
         :class:`~blockrc.errors.SimulationError` names its index and carries the
         results of all runs so far in ``partial_result`` (a list).
     """
+    if not isinstance(diagram, Diagram):
+        raise DiagramError("simulate_batch needs a built Diagram", expected="Diagram", found=type(diagram).__name__)
+    stop = check_time(stop_time, "stop_time")
     options = (options or SimulationOptions()).with_(path="compiled")
+    contexts = list(contexts)
     if not contexts:
         return []
     sims = [Simulator(diagram, ctx, options) for ctx in contexts]
     if options.method == "rk4":
-        return _unrolled_batch(sims, float(stop_time))
-    if len({sim.context.time for sim in sims}) != 1:
+        return _unrolled_batch(sims, stop)
+    if len({sim.time for sim in sims}) != 1:
         raise SimulationError(
             "the runs of a batch must start at the same time",
-            expected="one start time", found=sorted({sim.context.time for sim in sims}),
+            expected="one start time", found=sorted({sim.time for sim in sims}),
         )
+    if sims[0].has_events:  # state and time events move each run's instants: run them one by one
+        return _one_by_one(sims, stop)
     engine = sims[0].engine
     assert isinstance(engine, CompiledEngine)
     for sim in sims:
-        sim._initialize()
-        sim._initialized = True
-    stop = float(stop_time)
+        sim.initialize()
     index = 0
     try:
         while True:
             spans = []
             for index, sim in enumerate(sims):
-                spans.append(sim._next_interval(stop))
+                spans.append(sim.next_interval(stop))
             if spans[0] is None:
                 break
             if any(span != spans[0] for span in spans):
@@ -81,18 +85,34 @@ def simulate_batch(
                     hint="batch only contexts of one diagram that differ in values, not in timing",
                 )
             ta, tb = spans[0]
-            hists = [sim._history_vector(ta, tb) for sim in sims]
+            data = [sim.interval_data(ta, tb) for sim in sims]
             intervals = engine.integrate_batch(
-                ta, tb, _columns([s._xc for s in sims]), _columns([s._held for s in sims]), _columns(hists),
-                _columns([s._p for s in sims]), _columns([s._ext for s in sims]),
+                ta, tb, _columns([s.state.xc for s in sims]), *(_columns([d[k] for d in data]) for k in range(5))
             )
-            for index, (sim, hist, (times, xs, sig)) in enumerate(zip(sims, hists, intervals)):
-                sim._accept(ta, tb, hist, times, xs, sig)
-    except SimulationError as exc:
-        exc.context.setdefault("run", index)
-        exc.partial_result = [sim.result for sim in sims]
+            for index, (sim, d, (times, xs, sig)) in enumerate(zip(sims, data, intervals)):
+                sim.accept(ta, tb, d, times, xs, sig)
+    except (SimulationError, KeyboardInterrupt) as exc:
+        if isinstance(exc, SimulationError):
+            exc.context.setdefault("run", index)
+        exc.partial_result = [sim.result for sim in sims]  # type: ignore[union-attr]
         raise
+    finally:
+        for sim in sims:
+            sim.close()
     return [sim.result for sim in sims]
+
+
+def _one_by_one(sims: list[Simulator], stop: float) -> list[SimulationResult]:
+    done: list[SimulationResult] = []
+    for index, sim in enumerate(sims):
+        try:
+            with sim:
+                done.append(sim.advance_to(stop))
+        except SimulationError as exc:
+            exc.context.setdefault("run", index)
+            exc.partial_result = done + [sim.result]
+            raise
+    return done
 
 
 def _unrolled_batch(sims: list[Simulator], stop: float) -> list[SimulationResult]:
@@ -102,13 +122,13 @@ def _unrolled_batch(sims: list[Simulator], stop: float) -> list[SimulationResult
     raise_if_not_unrollable(sims[0])
     run = unrolled_run(sims[0], stop)
     for sim in sims:
-        sim._initialize()
-    args = [_columns([getattr(s, name) for s in sims]) for name in ("_xc", "_xdv", "_held", "_p", "_ext")]
+        sim.initialize()
+    args = [_columns([getattr(s.state, name) for s in sims]) for name in ("xc", "xd", "held", "p", "ext")]
     out = [np.asarray(v) for v in run.mapped(len(sims))(*args)]
     nx, ns, k = sims[0].layout.nx, sims[0].layout.n_signals, len(run.times)
     for i, sim in enumerate(sims):
         xs, sig = out[0][:, i * k : (i + 1) * k], out[1][:, i * k : (i + 1) * k]
-        sim._fill_unrolled(run, xs.reshape(nx, k), sig.reshape(ns, k), out[2][:, i], out[3][:, i], out[4][:, i])
+        sim.fill_unrolled(run, xs.reshape(nx, k), sig.reshape(ns, k), out[2][:, i], out[3][:, i], out[4][:, i])
     return [sim.result for sim in sims]
 
 

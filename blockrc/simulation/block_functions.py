@@ -80,12 +80,12 @@ class LeafSymbols:
 
 def call_symbolic(
     callback: Callable[..., Any], leaf: Leaf, layout: Layout, t: Any, xc: Any, xd: Any, u: list[Any], p: Any,
-    width: int, what: str,
+    width: int, what: str, fired: Any = None,
 ) -> Any:
     """Run ``callback`` on CasADi arguments and check the result's size."""
     params = layout.unpack_params(leaf.index, p)
     try:
-        value = callback(t, BlockState(xc, xd), tuple(u), params)
+        value = callback(t, BlockState(xc, xd, None, fired), tuple(u), params)
     except BlockrcError as exc:
         _locate(exc, leaf)
         raise
@@ -111,6 +111,10 @@ class NumericLeaf:
         self._outputs: list[Callable[..., np.ndarray]] = []
         self._derivative: Optional[Callable[..., np.ndarray]] = None
         self._update: Optional[Callable[..., np.ndarray]] = None
+        self._guards: list[Callable[..., np.ndarray]] = []
+        #: per witness then per time event: (reset or None, update or None)
+        self._actions: list[tuple[Optional[Callable[..., np.ndarray]], Optional[Callable[..., np.ndarray]]]] = []
+        self._next_times: list[Callable[..., np.ndarray]] = []
         if b.symbolic:
             self._build_symbolic()
         else:
@@ -123,17 +127,24 @@ class NumericLeaf:
         names = [f"u{i}" for i in range(len(s.u))]
         in_names = ["t", "xc", "xd", *names, "p"]
 
-        def make(cb: Callable[..., Any], width: int, what: str, tag: str) -> Callable[..., np.ndarray]:
-            expr = call_symbolic(cb, leaf, layout, s.t, s.xc, s.xd, s.u, s.p, width, what)
+        def make(cb: Callable[..., Any], width: int, what: str, tag: str, fired_width: int = -1) -> Callable[..., np.ndarray]:
+            fired = ca.SX.sym("fired", fired_width) if fired_width >= 0 else None
+            expr = call_symbolic(cb, leaf, layout, s.t, s.xc, s.xd, s.u, s.p, width, what, fired)
+            args, names = (s.args, in_names) if fired is None else ([*s.args, fired], [*in_names, "fired"])
             try:
-                fn = ca.Function(function_name(leaf.path, tag), s.args, [expr], in_names, ["y"])
+                fn = ca.Function(function_name(leaf.path, tag), args, [expr], names, ["y"])
             except RuntimeError as exc:
                 raise BlockDefinitionError(
                     f"{what} uses a symbol that is not one of its arguments", block=leaf.path, found=str(exc)[:200]
                 ) from exc
 
-            def call(t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
-                return np.asarray(fn(t, xc, xd, *u, p)).reshape(-1)
+            def call(
+                t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None,
+                fired: Optional[np.ndarray] = None,
+            ) -> np.ndarray:
+                if fired is None:
+                    return np.asarray(fn(t, xc, xd, *u, p)).reshape(-1)
+                return np.asarray(fn(t, xc, xd, *u, p, fired)).reshape(-1)
 
             call.function = fn  # type: ignore[attr-defined]
             return call
@@ -144,16 +155,39 @@ class NumericLeaf:
             self._derivative = make(b.derivative_callback, self.n_xc, "derivative", "derivative")
         if b.update_callback is not None:
             self._update = make(b.update_callback, self.n_xd, "update", "update")
+        self._build_events(lambda cb, width, what, tag, fw=-1: make(cb, width, what, tag, fw))
+
+    def _build_events(self, make: Callable[..., Callable[..., np.ndarray]]) -> None:
+        leaf, b = self.leaf, self.leaf.block
+        for k, w in enumerate(b.witnesses):
+            width = leaf.witness_widths[k]
+            self._guards.append(make(w.guard, width, f"witness {w.name!r}", f"witness_{w.name}"))
+            self._actions.append((
+                make(w.reset, self.n_xc, f"reset of witness {w.name!r}", f"reset_{w.name}", width) if w.reset else None,
+                make(w.update, self.n_xd, f"update of witness {w.name!r}", f"wupdate_{w.name}", width) if w.update else None,
+            ))
+        for e in b.time_events:
+            self._actions.append((
+                make(e.reset, self.n_xc, f"reset of time event {e.name!r}", f"treset_{e.name}") if e.reset else None,
+                make(e.update, self.n_xd, f"update of time event {e.name!r}", f"tupdate_{e.name}") if e.update else None,
+            ))
+            nt = e.next_time
+            self._next_times.append(
+                make(lambda t, x, u, p, nt=nt: nt(t, x, p), 1, f"next_time of time event {e.name!r}", f"next_{e.name}")
+            )
 
     def _build_python(self) -> None:
         leaf, layout, b = self.leaf, self.layout, self.leaf.block
 
         def make(cb: Callable[..., Any], width: int, what: str) -> Callable[..., np.ndarray]:
-            def call(t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+            def call(
+                t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None,
+                fired: Optional[np.ndarray] = None,
+            ) -> np.ndarray:
                 params = layout.unpack_params(leaf.index, p)
                 try:
                     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                        value = cb(t, BlockState(xc, xd), tuple(u), params)
+                        value = cb(t, BlockState(xc, xd, res, fired), tuple(u), params)
                 except BlockrcError as exc:
                     _locate(exc, leaf)
                     raise
@@ -171,10 +205,13 @@ class NumericLeaf:
             self._derivative = make(b.derivative_callback, self.n_xc, "derivative")
         if b.update_callback is not None:
             self._update = make(b.update_callback, self.n_xd, "update")
+        self._build_events(lambda cb, width, what, tag, fw=-1: make(cb, width, what))
 
     # ------------------------------------------------------------ calls
-    def output(self, j: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
-        y = self._outputs[j](t, xc, xd, u, p)
+    def output(
+        self, j: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None
+    ) -> np.ndarray:
+        y = self._outputs[j](t, xc, xd, u, p, res)
         if not np.all(np.isfinite(y)):
             port = self.leaf.block.outputs[j].name
             raise NonFiniteValueError(
@@ -183,9 +220,11 @@ class NumericLeaf:
             )
         return y
 
-    def derivative(self, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+    def derivative(
+        self, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None
+    ) -> np.ndarray:
         assert self._derivative is not None
-        d = self._derivative(t, xc, xd, u, p)
+        d = self._derivative(t, xc, xd, u, p, res)
         if not np.all(np.isfinite(d)):
             raise NonFiniteValueError(
                 "state derivative is not finite", block=self.leaf.path, time=t, found=d,
@@ -193,13 +232,49 @@ class NumericLeaf:
             )
         return d
 
-    def update(self, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+    def update(
+        self, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None
+    ) -> np.ndarray:
         if self._update is None:
             return xd
-        xd_new = self._update(t, xc, xd, u, p)
+        xd_new = self._update(t, xc, xd, u, p, res)
         if not np.all(np.isfinite(xd_new)):
             raise NonFiniteValueError("discrete update is not finite", block=self.leaf.path, time=t, found=xd_new)
         return xd_new
+
+    def guard(self, k: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None) -> np.ndarray:
+        """Values of witness ``k``'s guard."""
+        g = self._guards[k](t, xc, xd, u, p, res)
+        if not np.all(np.isfinite(g)):
+            name = self.leaf.block.witnesses[k].name
+            raise NonFiniteValueError("witness value is not finite", block=self.leaf.path, found=f"{name}: {g}", time=t)
+        return g
+
+    def act(
+        self, k: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None,
+        fired: Optional[np.ndarray] = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Apply action ``k`` (witnesses first, then time events): the new (xc, xd)."""
+        reset, update = self._actions[k]
+        new_xc = reset(t, xc, xd, u, p, res, fired) if reset is not None else xc
+        new_xd = update(t, xc, xd, u, p, res, fired) if update is not None else xd
+        for what, v in (("reset", new_xc), ("update", new_xd)):
+            if not np.all(np.isfinite(v)):
+                raise NonFiniteValueError(f"event {what} is not finite", block=self.leaf.path, time=t, found=v)
+        return new_xc, new_xd
+
+    def next_time(self, k: int, t: float, xc: np.ndarray, xd: np.ndarray, p: np.ndarray, res: Any = None) -> float:
+        """The next instant announced by time event ``k``."""
+        leaf = self.leaf
+        u = [np.zeros(w) for w in leaf.input_widths] + [
+            np.zeros(leaf.input_widths[d.port_index]) for d in leaf.block.delayed_inputs
+        ]
+        value = self._next_times[k](t, xc, xd, u, p, res)
+        nxt = float(value[0])
+        if np.isnan(nxt):
+            name = self.leaf.block.time_events[k].name
+            raise NonFiniteValueError("announced event time is NaN", block=self.leaf.path, found=name, time=t)
+        return nxt
 
     @property
     def has_derivative(self) -> bool:

@@ -1,8 +1,11 @@
 """Continuous-time engines: integrate one interval between events.
 
-Both engines integrate ``xc`` over ``[ta, tb]`` with the held outputs, history,
-parameters and inputs fixed, and return the state and all signals at the
-interval's Chebyshev-Lobatto nodes.
+Both engines integrate ``xc`` over ``[ta, tb]`` with everything else fixed (an
+:class:`IntervalData`: discrete state, held outputs, history, parameters, inputs,
+run resources) and return the state and all signals at the interval's
+Chebyshev-Lobatto nodes. For state events they also give the guard values at
+given points and the state at one instant (used to locate a crossing), and they
+apply event actions.
 
 * :class:`CompiledEngine` -- CVODES (through CasADi) on the fused expression
   graph; no Python runs per integrator step.
@@ -12,7 +15,7 @@ interval's Chebyshev-Lobatto nodes.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any, NamedTuple, Optional, Sequence
 
 import casadi as ca
 import numpy as np
@@ -26,6 +29,23 @@ from .history import unit_nodes
 from .options import SimulationOptions
 
 Interval = tuple[np.ndarray, np.ndarray, np.ndarray]  # times (K,), xc (K, nx), signals (K, n_sig)
+
+
+class IntervalData(NamedTuple):
+    """What stays fixed while the continuous state is integrated over an interval."""
+
+    xd: np.ndarray
+    held: np.ndarray
+    hist: np.ndarray
+    p: np.ndarray
+    ext: np.ndarray
+    res: Optional[Sequence[Any]] = None
+
+
+def _grid(ta: float, tb: float, nodes: np.ndarray) -> np.ndarray:
+    times = ta + (tb - ta) * nodes
+    times[-1] = tb
+    return times
 
 
 class CompiledEngine:
@@ -44,14 +64,17 @@ class CompiledEngine:
         self._stem = "blockrc_" + "".join(c if c.isalnum() else "_" for c in fused.flat.diagram.name)[:40]
         signals_map = fused.signals_fn.map(k)
         self.integrator = None
+        self.point_integrator = None
         method = (options.method or "bdf").lower()
         if method not in ("bdf", "adams", "rk4"):
             raise SolverError("unknown compiled integration method", expected="'bdf', 'adams' or 'rk4'", found=method)
-        rest = ca.vertcat(fused.held, fused.hist, fused.p, fused.ext)
+        rest = ca.vertcat(fused.xd, fused.held, fused.hist, fused.p, fused.ext)
         tau, ta, h = ca.SX.sym("tau"), ca.SX.sym("ta"), ca.SX.sym("h")
         par = ca.vertcat(ta, h, rest)
-        xdot = fused.ode_fn(ta + h * tau, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
+        xdot = fused.ode_fn(ta + h * tau, fused.xc, fused.xd, fused.held, fused.hist, fused.p, fused.ext)
         rhs = ca.Function("blockrc_rhs", [tau, fused.xc, par], [h * xdot], ["t", "x", "p"], ["ode"])
+        self._event_fns: Optional[tuple[ca.Function, ca.Function, ca.Function]] = None
+        self._witness_maps: dict[int, ca.Function] = {}
         if options.jit and method != "rk4":  # rk4 runs compile their own whole-run function
             rhs, _, signals_map = compile_functions([rhs, rhs.jacobian(), signals_map], self._stem)
         self.signals_map = signals_map
@@ -66,9 +89,46 @@ class CompiledEngine:
             x, p, t = ca.MX.sym("x", layout.nx), ca.MX.sym("p", par.shape[0]), ca.MX.sym("t")
             dae = {"x": x, "p": p, "t": t, "ode": rhs(t, x, p)}
             self.integrator = ca.integrator("blockrc_interval", "cvodes", dae, 0.0, self.nodes[1:], opts)
+            if fused.has_events:
+                self.point_integrator = ca.integrator("blockrc_point", "cvodes", dae, 0.0, [1.0], opts)
+
+    # ------------------------------------------------------------ integration
+    def integrate(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> Interval:
+        times = _grid(ta, tb, self.nodes)
+        if self.integrator is not None and tb > ta:
+            par = np.concatenate(([ta, tb - ta], data.xd, data.held, data.hist, data.p, data.ext))
+            try:
+                out = self.integrator(x0=xc0, p=par)
+            except RuntimeError as exc:
+                raise SolverError(
+                    "the integrator (CVODES) failed to advance",
+                    time=f"in [{ta!r}, {tb!r}] s",
+                    found=str(exc).splitlines()[-1][:200],
+                    hint="loosen rtol/atol, shorten max_interval_s, or try method='adams' / path='interpreted'",
+                ) from exc
+            xs = np.column_stack([xc0, np.asarray(out["xf"])]).T
+        else:
+            xs = np.tile(xc0, (len(times), 1))
+        sig = np.asarray(self.signals_map(times[None, :], xs.T, data.xd, data.held, data.hist, data.p, data.ext)).T
+        return times, xs, sig
+
+    def state_at(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> np.ndarray:
+        """The continuous state at ``tb``, integrated from ``xc0`` at ``ta``."""
+        if self.point_integrator is None or tb <= ta:
+            return xc0.copy()
+        par = np.concatenate(([ta, tb - ta], data.xd, data.held, data.hist, data.p, data.ext))
+        try:
+            out = self.point_integrator(x0=xc0, p=par)
+        except RuntimeError as exc:
+            raise SolverError(
+                "the integrator (CVODES) failed while locating an event", time=f"in [{ta!r}, {tb!r}] s",
+                found=str(exc).splitlines()[-1][:200],
+            ) from exc
+        return np.asarray(out["xf"]).reshape(-1)
 
     def integrate_batch(
-        self, ta: float, tb: float, xc0: np.ndarray, held: np.ndarray, hist: np.ndarray, p: np.ndarray, ext: np.ndarray
+        self, ta: float, tb: float, xc0: np.ndarray, xd: np.ndarray, held: np.ndarray, hist: np.ndarray,
+        p: np.ndarray, ext: np.ndarray,
     ) -> list[Interval]:
         """:meth:`integrate` for ``n`` runs at once: arguments stacked as columns.
 
@@ -76,12 +136,11 @@ class CompiledEngine:
         exactly as alone (same steps, same numbers).
         """
         n = xc0.shape[1]
-        times = ta + (tb - ta) * self.nodes
-        times[-1] = tb
+        times = _grid(ta, tb, self.nodes)
         if self.integrator is not None and tb > ta:
             if n not in self._maps:
                 self._maps[n] = self.integrator.map(n)
-            par = np.vstack((np.tile([[ta], [tb - ta]], (1, n)), held, hist, p, ext))
+            par = np.vstack((np.tile([[ta], [tb - ta]], (1, n)), xd, held, hist, p, ext))
             try:
                 xf = np.asarray(self._maps[n](x0=xc0, p=par)["xf"])
             except RuntimeError as exc:
@@ -96,10 +155,11 @@ class CompiledEngine:
             states = [np.tile(xc0[:, i], (len(times), 1)) for i in range(n)]
         out = []
         for i, xs in enumerate(states):
-            sig = np.asarray(self.signals_map(times[None, :], xs.T, held[:, i], hist[:, i], p[:, i], ext[:, i])).T
+            sig = np.asarray(self.signals_map(times[None, :], xs.T, xd[:, i], held[:, i], hist[:, i], p[:, i], ext[:, i])).T
             out.append((times.copy(), xs, sig))
         return out
 
+    # ------------------------------------------------------------ events
     def event_function(self, hitting: frozenset[int]) -> ca.Function:
         """:meth:`FusedSystem.event_fn`, compiled to C when ``jit`` is on."""
         if hitting not in self._events:
@@ -109,27 +169,36 @@ class CompiledEngine:
             self._events[hitting] = fn
         return self._events[hitting]
 
-    def integrate(
-        self, ta: float, tb: float, xc0: np.ndarray, held: np.ndarray, hist: np.ndarray, p: np.ndarray, ext: np.ndarray
-    ) -> Interval:
-        times = ta + (tb - ta) * self.nodes
-        times[-1] = tb
-        if self.integrator is not None and tb > ta:
-            par = np.concatenate(([ta, tb - ta], held, hist, p, ext))
-            try:
-                out = self.integrator(x0=xc0, p=par)
-            except RuntimeError as exc:
-                raise SolverError(
-                    "the integrator (CVODES) failed to advance",
-                    time=f"in [{ta!r}, {tb!r}] s",
-                    found=str(exc).splitlines()[-1][:200],
-                    hint="loosen rtol/atol, shorten max_interval_s, or try method='adams' / path='interpreted'",
-                ) from exc
-            xs = np.column_stack([xc0, np.asarray(out["xf"])]).T
-        else:
-            xs = np.tile(xc0, (len(times), 1))
-        sig = np.asarray(self.signals_map(times[None, :], xs.T, held, hist, p, ext)).T
-        return times, xs, sig
+    def _state_event_fns(self) -> tuple[ca.Function, ca.Function, ca.Function]:
+        if self._event_fns is None:
+            fns = self.fused.event_functions()
+            if self.options.jit:
+                fns = tuple(compile_functions(list(fns), f"{self._stem}_witness"))  # type: ignore[assignment]
+            self._event_fns = fns
+        return self._event_fns
+
+    def witness(self, times: np.ndarray, xs: np.ndarray, data: IntervalData) -> tuple[np.ndarray, np.ndarray]:
+        """Guard values and their rates at ``times`` (rows: points)."""
+        fn = self._state_event_fns()[0]
+        n = len(times)
+        mapped = self._witness_maps.get(n)
+        if mapped is None:
+            mapped = self._witness_maps[n] = fn.map(n) if n > 1 else fn
+        g, rate = mapped(np.asarray(times)[None, :], xs.T, data.xd, data.held, data.hist, data.p, data.ext)
+        return np.asarray(g).T.reshape(n, -1), np.asarray(rate).T.reshape(n, -1)
+
+    def apply_actions(
+        self, t: float, xc: np.ndarray, data: IntervalData, fired: np.ndarray, timed: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Signals just before the event and the states after it: ``(signals, xc, xd)``."""
+        fn = self._state_event_fns()[1]
+        sig, new_xc, new_xd = fn(t, xc, data.xd, data.held, data.hist, data.p, data.ext, fired.astype(float), timed.astype(float))
+        return (np.asarray(v).reshape(-1) for v in (sig, new_xc, new_xd))  # type: ignore[return-value]
+
+    def next_times(self, t: float, xc: np.ndarray, data: IntervalData) -> np.ndarray:
+        """The instant every time event announces."""
+        fn = self._state_event_fns()[2]
+        return np.asarray(fn(t, xc, data.xd, data.held, data.hist, data.p, data.ext)).reshape(-1)
 
 
 class InterpretedEngine:
@@ -143,33 +212,78 @@ class InterpretedEngine:
         self.options = options
         self.nodes = unit_nodes(options.nodes)
 
-    def integrate(
-        self, ta: float, tb: float, xc0: np.ndarray, held: np.ndarray, hist: np.ndarray, p: np.ndarray, ext: np.ndarray,
-        xd: list[np.ndarray] | None = None,
-    ) -> Interval:
+    def _xd_list(self, xd: np.ndarray) -> list[np.ndarray]:
+        return [xd[sl] for sl in self.layout.xd]
+
+    def _solve(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData, t_eval: Optional[np.ndarray]) -> Any:
         num = self.numeric
-        xd = xd if xd is not None else [np.zeros(0)] * len(num.leaves)
-        times = ta + (tb - ta) * self.nodes
-        times[-1] = tb
+        xd = self._xd_list(data.xd)
 
-        def signals(t: float, x: np.ndarray) -> np.ndarray:
-            return num.signals(t, x, xd, held, hist, p, ext)
+        def fun(t: float, x: np.ndarray) -> np.ndarray:
+            sig = num.signals(t, x, xd, data.held, data.hist, data.p, data.ext, res=data.res)
+            return num.derivatives(t, x, xd, sig, data.hist, data.p, data.res)
 
-        if self.layout.nx and tb > ta:
-            fun: Callable[[float, np.ndarray], np.ndarray] = lambda t, x: num.derivatives(t, x, xd, signals(t, x), hist, p)
-            sol = solve_ivp(
-                fun, (ta, tb), xc0, method=self.options.method or "DOP853", t_eval=times,
-                rtol=self.options.rtol, atol=self.options.atol,
+        sol = solve_ivp(
+            fun, (ta, tb), xc0, method=self.options.method or "DOP853", t_eval=t_eval,
+            rtol=self.options.rtol, atol=self.options.atol,
+        )
+        if sol.status != 0:
+            raise SolverError(
+                "the integrator (solve_ivp) failed to advance",
+                time=f"in [{ta!r}, {tb!r}] s",
+                found=sol.message,
+                hint="loosen rtol/atol, shorten max_interval_s, or try another method",
             )
-            if sol.status != 0:
-                raise SolverError(
-                    "the integrator (solve_ivp) failed to advance",
-                    time=f"in [{ta!r}, {tb!r}] s",
-                    found=sol.message,
-                    hint="loosen rtol/atol, shorten max_interval_s, or try another method",
-                )
-            xs = sol.y.T
+        return sol
+
+    def signals_at(self, t: float, x: np.ndarray, data: IntervalData) -> np.ndarray:
+        return self.numeric.signals(t, x, self._xd_list(data.xd), data.held, data.hist, data.p, data.ext, res=data.res)
+
+    def integrate(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> Interval:
+        times = _grid(ta, tb, self.nodes)
+        if self.layout.nx and tb > ta:
+            xs = self._solve(ta, tb, xc0, data, times).y.T
         else:
             xs = np.tile(xc0, (len(times), 1))
-        sig = np.array([signals(t, x) for t, x in zip(times, xs)])
+        sig = np.array([self.signals_at(t, x, data) for t, x in zip(times, xs)])
         return times, xs, sig
+
+    def state_at(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> np.ndarray:
+        """The continuous state at ``tb``, integrated from ``xc0`` at ``ta``."""
+        if not self.layout.nx or tb <= ta:
+            return xc0.copy()
+        return self._solve(ta, tb, xc0, data, np.array([tb])).y[:, -1]
+
+    def witness(self, times: np.ndarray, xs: np.ndarray, data: IntervalData) -> tuple[np.ndarray, np.ndarray]:
+        """Guard values and their rates at ``times`` (rate by a forward difference along the flow)."""
+        num = self.numeric
+        xd = self._xd_list(data.xd)
+        g = np.empty((len(times), self.layout.n_witness))
+        rate = np.empty_like(g)
+        for i, (t, x) in enumerate(zip(times, xs)):
+            sig = self.signals_at(t, x, data)
+            g[i] = num.witness_values(t, x, xd, sig, data.hist, data.p, data.res)
+            f = num.derivatives(t, x, xd, sig, data.hist, data.p, data.res) if self.layout.nx else np.zeros(0)
+            dt = 1e-7 * max(1.0, abs(t))
+            x2 = x + dt * f
+            sig2 = self.signals_at(t + dt, x2, data)
+            rate[i] = (num.witness_values(t + dt, x2, xd, sig2, data.hist, data.p, data.res) - g[i]) / dt
+        return g, rate
+
+    def apply_actions(
+        self, t: float, xc: np.ndarray, data: IntervalData, fired: np.ndarray, timed: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Signals just before the event and the states after it: ``(signals, xc, xd)``."""
+        num = self.numeric
+        xd = self._xd_list(data.xd)
+        sig = self.signals_at(t, xc, data)
+        new_xc, new_xd = num.apply_actions(t, xc, xd, sig, data.hist, data.p, fired, timed, data.res)
+        xdv = np.concatenate([np.asarray(v, float).reshape(-1) for v in new_xd]) if new_xd else np.zeros(0)
+        return sig, new_xc, xdv
+
+    def next_times(self, t: float, xc: np.ndarray, data: IntervalData) -> np.ndarray:
+        """The instant every time event announces."""
+        return self.numeric.next_times(t, xc, self._xd_list(data.xd), data.p, data.res)
+
+
+__all__ = ["CompiledEngine", "InterpretedEngine", "IntervalData", "Interval"]

@@ -8,7 +8,7 @@ system's sorted order, so they compute the same numbers.
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, Optional, Sequence
 
 import casadi as ca
 import numpy as np
@@ -18,6 +18,18 @@ from ..framework.flat import FlatSystem
 from ..framework.layout import Layout
 from .block_functions import NumericLeaf, call_symbolic
 from .history import delayed_value_numeric, delayed_value_symbolic
+
+
+def actions_by_leaf(layout: Layout) -> dict[int, list[tuple[int, str, Any]]]:
+    """Per leaf with events: ``(action index, "witness" | "time", slot)`` in
+    declaration order (witnesses, then time events)."""
+    out: dict[int, list[tuple[int, str, Any]]] = {}
+    for w in layout.witnesses:
+        out.setdefault(w.leaf, []).append((w.k, "witness", w))
+    for e in layout.time_events:
+        n_w = len(layout.flat.leaves[e.leaf].block.witnesses)
+        out.setdefault(e.leaf, []).append((n_w + e.k, "time", e))
+    return out
 
 
 class _LazyLeaves:
@@ -47,6 +59,7 @@ class NumericSystem:
         self._slots_of: list[list[Any]] = [[] for _ in flat.leaves]
         for slot in layout.delays:
             self._slots_of[slot.leaf].append(slot)
+        self._actions_of = actions_by_leaf(layout)
 
     def leaf_inputs(self, li: int, t: float, sig: np.ndarray, hist: np.ndarray) -> list[np.ndarray]:
         """Inputs of leaf ``li`` (regular then delayed) from a signal vector."""
@@ -67,10 +80,11 @@ class NumericSystem:
         p: np.ndarray,
         ext: np.ndarray,
         hitting: Optional[set[int]] = None,
+        res: Optional[Sequence[Any]] = None,
     ) -> np.ndarray:
         """All signals at ``t``. Periodic leaves whose rate is in ``hitting`` are
         evaluated (and ``held`` is overwritten with their new outputs); the others
-        give their held values."""
+        give their held values. ``res`` holds the run resource of each leaf."""
         flat, lay = self.flat, self.layout
         sig = np.full(lay.n_signals, np.nan)
         hitting = hitting or set()
@@ -84,22 +98,88 @@ class NumericSystem:
                 sig[lay.signal[sid]] = held[lay.held[sid]]
                 continue
             u = self.leaf_inputs(s.leaf, t, sig, hist)
-            y = self.leaves[s.leaf].output(s.port, t, xc[lay.xc[s.leaf]], xd[s.leaf], u, p[lay.params[s.leaf]])
+            y = self.leaves[s.leaf].output(
+                s.port, t, xc[lay.xc[s.leaf]], xd[s.leaf], u, p[lay.params[s.leaf]], _res(res, s.leaf)
+            )
             sig[lay.signal[sid]] = y
             if leaf.is_periodic:
                 held[lay.held[sid]] = y
         return sig
 
     def derivatives(
-        self, t: float, xc: np.ndarray, xd: list[np.ndarray], sig: np.ndarray, hist: np.ndarray, p: np.ndarray
+        self, t: float, xc: np.ndarray, xd: list[np.ndarray], sig: np.ndarray, hist: np.ndarray, p: np.ndarray,
+        res: Optional[Sequence[Any]] = None,
     ) -> np.ndarray:
         """Time derivative of the continuous state, given the signals at ``t``."""
         lay = self.layout
         xdot = np.empty(lay.nx)
         for li in lay.continuous_leaves:
             u = self.leaf_inputs(li, t, sig, hist)
-            xdot[lay.xc[li]] = self.leaves[li].derivative(t, xc[lay.xc[li]], xd[li], u, p[lay.params[li]])
+            xdot[lay.xc[li]] = self.leaves[li].derivative(t, xc[lay.xc[li]], xd[li], u, p[lay.params[li]], _res(res, li))
         return xdot
+
+    def witness_values(
+        self, t: float, xc: np.ndarray, xd: list[np.ndarray], sig: np.ndarray, hist: np.ndarray, p: np.ndarray,
+        res: Optional[Sequence[Any]] = None,
+    ) -> np.ndarray:
+        """Every guard element at ``t``, given the signals there (``layout.witnesses`` order)."""
+        lay = self.layout
+        g = np.empty(lay.n_witness)
+        for slot in lay.witnesses:
+            li = slot.leaf
+            u = self.leaf_inputs(li, t, sig, hist)
+            g[slot.elements] = self.leaves[li].guard(slot.k, t, xc[lay.xc[li]], xd[li], u, p[lay.params[li]], _res(res, li))
+        return g
+
+    def apply_actions(
+        self, t: float, xc: np.ndarray, xd: list[np.ndarray], sig: np.ndarray, hist: np.ndarray, p: np.ndarray,
+        fired: np.ndarray, timed: np.ndarray, res: Optional[Sequence[Any]] = None,
+    ) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The states after the fired witness elements and time events (rule E3).
+
+        Every action sees the inputs just before the event; the actions of one
+        block are applied in declaration order (witnesses, then time events), each
+        on the block's state left by the one before.
+        """
+        lay, flat = self.layout, self.flat
+        new_xc = xc.copy()
+        new_xd = list(xd)
+        for li, actions in self._actions_of.items():
+            own_xc, own_xd = xc[lay.xc[li]], xd[li]
+            u = None
+            for k, kind, ref in actions:
+                if kind == "witness":
+                    mask = fired[ref.elements]
+                    if not mask.any():
+                        continue
+                else:
+                    mask = None
+                    if not timed[ref.index]:
+                        continue
+                if u is None:
+                    u = self.leaf_inputs(li, t, sig, hist)
+                own_xc, own_xd = self.leaves[li].act(
+                    k, t, own_xc, own_xd, u, p[lay.params[li]], _res(res, li), None if mask is None else mask.astype(float)
+                )
+            new_xc[lay.xc[li]] = own_xc
+            new_xd[li] = own_xd
+        del flat
+        return new_xc, new_xd
+
+    def next_times(
+        self, t: float, xc: np.ndarray, xd: list[np.ndarray], p: np.ndarray, res: Optional[Sequence[Any]] = None
+    ) -> np.ndarray:
+        """The instant announced by every time event (``layout.time_events`` order)."""
+        lay = self.layout
+        out = np.full(lay.n_time_events, np.inf)
+        for slot in lay.time_events:
+            li = slot.leaf
+            out[slot.index] = self.leaves[li].next_time(slot.k, t, xc[lay.xc[li]], xd[li], p[lay.params[li]], _res(res, li))
+        return out
+
+
+def _res(res: Optional[Sequence[Any]], leaf: int) -> Any:
+    return None if res is None else res[leaf]
 
 
 class FusedSystem:
@@ -107,8 +187,10 @@ class FusedSystem:
 
     Periodic blocks enter the continuous part through their held outputs; delayed
     inputs through the Chebyshev history parameters. Gives ``signals_fn`` (all
-    signals) and ``ode_fn`` (state derivative), both ``f(t, xc, held, hist, p, ext)``,
-    and, per set of hitting rates, :meth:`event_fn`.
+    signals) and ``ode_fn`` (state derivative), both
+    ``f(t, xc, xd, held, hist, p, ext)`` (the discrete state is constant between
+    events), per set of hitting rates :meth:`event_fn`, and the state- and
+    time-event functions :meth:`event_functions`.
     """
 
     def __init__(self, flat: FlatSystem, layout: Layout) -> None:
@@ -125,18 +207,100 @@ class FusedSystem:
         for slot in lay.delays:
             self._slots_of[slot.leaf].append(slot)
         self._events: dict[frozenset[int], ca.Function] = {}
+        self._event_functions: Optional[tuple[ca.Function, ca.Function, ca.Function]] = None
         sig, _, _ = self._lower(frozenset())
+        self._continuous_signals = sig
         derivs = []
         for li in lay.continuous_leaves:
             leaf = flat.leaves[li]
             derivs.append(
                 self._call(leaf.block.derivative_callback, li, sig, lay.xc[li].stop - lay.xc[li].start, "derivative")
             )
-        args = [self.t, self.xc, self.held, self.hist, self.p, self.ext]
-        names = ["t", "xc", "held", "hist", "p", "ext"]
-        xdot = ca.vertcat(*derivs) if derivs else ca.SX.zeros(0, 1)
+        args = [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext]
+        names = ["t", "xc", "xd", "held", "hist", "p", "ext"]
+        self._xdot = xdot = ca.vertcat(*derivs) if derivs else ca.SX.zeros(0, 1)
         self.signals_fn = self._function("blockrc_signals", args, [_stack(sig)], names, ["signals"])
         self.ode_fn = self._function("blockrc_ode", args, [xdot], names, ["xdot"])
+
+    # ------------------------------------------------------------ events
+    @property
+    def has_events(self) -> bool:
+        """Whether any block declares witnesses or time events."""
+        return bool(self.layout.n_witness or self.layout.n_time_events)
+
+    def event_functions(self) -> tuple[ca.Function, ca.Function, ca.Function]:
+        """The state- and time-event functions of the diagram (built on first use).
+
+        * ``witness(t, xc, xd, held, hist, p, ext) -> (g, g_rate)``: every guard
+          element and its total time derivative along the flow;
+        * ``action(t, xc, xd, held, hist, p, ext, fired, timed) -> (signals, xc, xd)``:
+          the signals just before an event and the states after the witness
+          elements ``fired`` (0/1 per element) and time events ``timed`` (0/1 per
+          event) act (rule E3);
+        * ``next_time(t, xc, xd, p) -> times``: the instant each time event announces.
+        """
+        if self._event_functions is None:
+            self._event_functions = self._build_event_functions()
+        return self._event_functions
+
+    def _build_event_functions(self) -> tuple[ca.Function, ca.Function, ca.Function]:
+        lay, flat = self.layout, self.flat
+        sig = self._continuous_signals
+        guards = []
+        for slot in lay.witnesses:
+            w = slot.elements.stop - slot.elements.start
+            guards.append(self._call(slot.spec.guard, slot.leaf, sig, w, f"witness {slot.spec.name!r}"))
+        g = _stack(guards)
+        z = ca.vertcat(self.t, self.xc)
+        rate = ca.jtimes(g, z, ca.vertcat(1, self._xdot)) if g.numel() else ca.SX.zeros(0, 1)
+        args = [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext]
+        names = ["t", "xc", "xd", "held", "hist", "p", "ext"]
+        witness = self._function("blockrc_witness", args, [g, rate], names, ["g", "g_rate"])
+        fired = ca.SX.sym("fired", lay.n_witness)
+        timed = ca.SX.sym("timed", lay.n_time_events)
+        new_xc = [self.xc[lay.xc[i]] for i in range(len(flat.leaves))]
+        new_xd = [self.xd[lay.xd[i]] for i in range(len(flat.leaves))]
+        for li, actions in actions_by_leaf(lay).items():
+            leaf = flat.leaves[li]
+            own_xc, own_xd = new_xc[li], new_xd[li]
+            for _, kind, slot in actions:
+                if kind == "witness":
+                    mask = fired[slot.elements]
+                    active = ca.sum1(mask) > 0
+                    spec = slot.spec
+                else:
+                    mask, active, spec = None, timed[slot.index] > 0, slot.spec
+                u = self._inputs(li, sig)
+                pl = self.p[lay.params[li]]
+                what = f"{kind} event {spec.name!r}"
+                if spec.reset is not None:
+                    value = call_symbolic(
+                        spec.reset, leaf, lay, self.t, own_xc, own_xd, u, pl, own_xc.shape[0], f"reset of {what}", mask
+                    )
+                    next_xc = ca.if_else(active, value, own_xc)
+                else:
+                    next_xc = own_xc
+                if spec.update is not None:
+                    value = call_symbolic(
+                        spec.update, leaf, lay, self.t, own_xc, own_xd, u, pl, own_xd.shape[0], f"update of {what}", mask
+                    )
+                    own_xd = ca.if_else(active, value, own_xd)
+                own_xc = next_xc
+            new_xc[li], new_xd[li] = own_xc, own_xd
+        action = self._function(
+            "blockrc_action", [*args, fired, timed], [_stack(sig), _stack(new_xc), _stack(new_xd)],
+            [*names, "fired", "timed"], ["signals", "xc_next", "xd_next"],
+        )
+        times = []
+        for slot in lay.time_events:
+            li = slot.leaf
+            nt = slot.spec.next_time
+            times.append(self._call(lambda t, x, u, p, nt=nt: nt(t, x, p), li, sig, 1, f"next_time of {slot.spec.name!r}"))
+        next_time = self._function(
+            "blockrc_next_time", [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext], [_stack(times)],
+            names, ["times"],
+        )
+        return witness, action, next_time
 
     # ------------------------------------------------------------ lowering
     def _inputs(self, li: int, sig: list[Any]) -> list[Any]:
@@ -149,11 +313,11 @@ class FusedSystem:
             u.append(delayed_value_symbolic(self.t - slot.spec.delay_s, self.hist[slot.history], slot.width, lay.nodes))
         return u
 
-    def _call(self, callback: Any, li: int, sig: list[Any], width: int, what: str) -> Any:
+    def _call(self, callback: Any, li: int, sig: list[Any], width: int, what: str, fired: Any = None) -> Any:
         lay, leaf = self.layout, self.flat.leaves[li]
         return call_symbolic(
             callback, leaf, lay, self.t, self.xc[lay.xc[li]], self.xd[lay.xd[li]], self._inputs(li, sig),
-            self.p[lay.params[li]], width, what,
+            self.p[lay.params[li]], width, what, fired,
         )
 
     def _lower(self, hitting: frozenset[int]) -> tuple[list[Any], list[Any], list[Any]]:

@@ -42,6 +42,16 @@ class SimulationOptions:
         Maximum number of integrator steps per interval.
     jit : bool
         Generate C for the fused functions and compile it with gcc (compiled path).
+    event_tol_s : float
+        Width of the bracket to which a zero crossing is located [s] (scaled by
+        ``max(1, |t|)``); the event instant is the bracket's right end.
+    max_event_iterations : int
+        Event iterations allowed at one instant before
+        :class:`~blockrc.errors.EventIterationError` (rule E5).
+    zeno_gap_s, zeno_events : float, int
+        :class:`~blockrc.errors.ZenoError` is raised when ``zeno_events``
+        consecutive state-event instants are each closer than ``zeno_gap_s`` to
+        the one before (Zeno behaviour, chattering; rule E6).
     """
 
     rtol: float = 1e-8
@@ -53,6 +63,10 @@ class SimulationOptions:
     max_steps: int = 100_000
     jit: bool = False
     step_s: Optional[float] = None
+    event_tol_s: float = 1e-12
+    max_event_iterations: int = 100
+    zeno_gap_s: float = 1e-9
+    zeno_events: int = 20
 
     def __post_init__(self) -> None:
         if self.path not in ("auto", "compiled", "interpreted"):
@@ -63,6 +77,15 @@ class SimulationOptions:
             raise ParameterError("nodes must be at least 2", found=self.nodes)
         if self.max_interval_s is not None and not self.max_interval_s > 0:
             raise ParameterError("max_interval_s must be positive", found=self.max_interval_s)
+        if not self.event_tol_s > 0 or not self.zeno_gap_s > 0:
+            raise ParameterError(
+                "event tolerances must be positive", found=f"event_tol_s={self.event_tol_s}, zeno_gap_s={self.zeno_gap_s}"
+            )
+        if self.max_event_iterations < 1 or self.zeno_events < 1:
+            raise ParameterError(
+                "event counts must be at least 1",
+                found=f"max_event_iterations={self.max_event_iterations}, zeno_events={self.zeno_events}",
+            )
         if self.method == "rk4" and not (self.step_s is not None and self.step_s > 0):
             raise ParameterError(
                 "method='rk4' needs a positive step", parameter="step_s", expected="step_s > 0 [s]", found=self.step_s,

@@ -1,32 +1,54 @@
-"""The hybrid scheduler: exact discrete events, accurate continuous intervals.
+"""The hybrid scheduler: exact sample instants, located zero crossings, time events.
 
-One run advances event to event. At each sample instant (an exact integer tick,
-see :class:`~blockrc.framework.sample_time.TickClock`) the periodic blocks that hit
-are evaluated and updated in Python; between instants the continuous part is
-integrated by an engine (compiled or interpreted) over intervals that also end at
-the breakpoints of delayed inputs. The semantics are written in
-``docs/semantics.md``.
+One run advances instant to instant. At each event instant the scheduler applies,
+in this order, the located zero crossings (state events), the blocks' time
+events and the sample hits of periodic blocks (exact integer ticks, see
+:class:`~blockrc.framework.sample_time.TickClock`), then iterates until no
+witness crosses because of the jumps. Between instants an engine (compiled or
+interpreted) integrates the continuous part over intervals that also end at the
+breakpoints of delayed inputs; the witnesses are checked on every interval and a
+crossing cuts it short. The rules are written in ``docs/semantics.md``.
+
+The run's values live in one :class:`~blockrc.simulation.run_state.RunState`
+(``sim.state``); ``sim.context`` snapshots it. The public stepping methods
+(:meth:`Simulator.initialize`, :meth:`~Simulator.next_interval`,
+:meth:`~Simulator.interval_data`, :meth:`~Simulator.integrate`,
+:meth:`~Simulator.accept`) are what batch runs and whole-run tracing use.
 """
 
 from __future__ import annotations
 
 import bisect
+import math
+import numbers
 import weakref
 from fractions import Fraction
-from typing import Any, Optional, Union
+from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
-from ..errors import NonFiniteValueError, SimulationError, SolverError
+from ..errors import (
+    DiagramError,
+    EventError,
+    EventIterationError,
+    NonFiniteValueError,
+    ParameterError,
+    SimulationError,
+    SolverError,
+    ZenoError,
+)
 from ..framework.context import Context
 from ..framework.diagram import Diagram
 from ..framework.layout import Layout
 from ..framework.sample_time import to_fraction
-from .engines import CompiledEngine, InterpretedEngine
+from .engines import CompiledEngine, InterpretedEngine, IntervalData
 from .evaluation import FusedSystem, NumericSystem
+from .event_record import Event
 from .history import HistoryTrack, fit
 from .options import SimulationOptions
 from .result import SimulationResult
+from .run_state import RunState
+from .zero_crossing import advance_signs, crossed, first_crossing, locate, settle_signs
 
 #: Derived, immutable artefacts per diagram (numeric functions, fused graphs).
 _CACHE: "weakref.WeakKeyDictionary[Diagram, dict[Any, Any]]" = weakref.WeakKeyDictionary()
@@ -44,8 +66,18 @@ def compiled_available(diagram: Diagram) -> bool:
     return all(leaf.block.symbolic for leaf in diagram.flat.leaves if not leaf.is_periodic)
 
 
+def check_time(value: Any, what: str) -> float:
+    """``value`` as a finite float [s], or a :class:`ParameterError` naming it."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Real, Fraction)):
+        raise ParameterError(f"{what} must be a number of seconds", parameter=what, found=repr(value)[:80])
+    out = float(value)
+    if not math.isfinite(out):
+        raise ParameterError(f"{what} must be finite", parameter=what, expected="a finite time [s]", found=out)
+    return out
+
+
 class Simulator:
-    """Advances one context of a diagram through time.
+    """Advances one run of a diagram through time.
 
     Parameters
     ----------
@@ -53,23 +85,51 @@ class Simulator:
         The built diagram.
     context : Context, optional
         Initial values; default ``diagram.create_context()``. The simulator works
-        on its own copy, so the caller's context is never changed.
+        on its own copy, so the caller's context is never changed. A context
+        taken from ``sim.context`` continues that run exactly where it stood.
     options : SimulationOptions, optional
-        Tolerances, path, nodes per interval, ...
+        Tolerances, path, nodes per interval, event tolerances, ...
+    backend : callable, optional
+        ``backend(sim)`` -> the object that evaluates events and intervals (default
+        :class:`NumericBackend`; whole-run tracing passes a symbolic one).
+
+    Notes
+    -----
+    A simulator opens the run resources of its blocks (FMU instances, ...) when
+    the run starts and closes them when the run fails, is interrupted or when
+    :meth:`close` is called; use it as a context manager, or call
+    :func:`simulate`, which closes in ``finally``.
 
     Examples
     --------
-    >>> sim = Simulator(diagram)        # doctest: +SKIP
-    >>> sim.advance_to(1.0); sim.advance_to(2.0)   # doctest: +SKIP
-    >>> sim.result["plant.y"]           # doctest: +SKIP
+    >>> with Simulator(diagram) as sim:            # doctest: +SKIP
+    ...     sim.advance_to(1.0); sim.advance_to(2.0)
+    ...     y = sim.result["plant.y"]
+    ...     snapshot = sim.context                  # continue later from here
     """
 
-    def __init__(self, diagram: Diagram, context: Optional[Context] = None, options: Optional[SimulationOptions] = None) -> None:
+    def __init__(
+        self, diagram: Diagram, context: Optional[Context] = None, options: Optional[SimulationOptions] = None,
+        backend: Optional[Callable[["Simulator"], "NumericBackend"]] = None,
+    ) -> None:
+        if not isinstance(diagram, Diagram):
+            hint = "call build() on the DiagramBuilder first" if type(diagram).__name__ == "DiagramBuilder" else None
+            raise DiagramError("simulate needs a built Diagram", expected="Diagram", found=type(diagram).__name__, hint=hint)
+        if context is not None and not isinstance(context, Context):
+            raise ParameterError("context must be a Context", expected="diagram.create_context()", found=type(context).__name__)
+        if context is not None and context.diagram is not diagram:
+            raise ParameterError(
+                "the context belongs to another diagram", block=diagram.name,
+                expected=f"a context of diagram {diagram.name!r}", found=f"a context of diagram {context.diagram.name!r}",
+                hint="create it with diagram.create_context()",
+            )
+        if options is not None and not isinstance(options, SimulationOptions):
+            raise ParameterError("options must be SimulationOptions", found=type(options).__name__)
         self.diagram = diagram
         self.options = options = options or SimulationOptions()
         flat = self.flat = diagram.flat
         self.layout = lay = _cached(diagram, ("layout", options.nodes), lambda: Layout(flat, options.nodes))
-        self.context = (context or diagram.create_context()).copy()
+        self.initial_context = (context or diagram.create_context()).copy()
         self.numeric: NumericSystem = _cached(diagram, ("numeric", options.nodes), lambda: NumericSystem(flat, lay))
         path = options.path
         if path == "auto":
@@ -83,7 +143,6 @@ class Simulator:
                     hint="use path='interpreted' or 'auto'",
                 )
             key = ("compiled", options.nodes, options.rtol, options.atol, options.method, options.max_steps, options.jit)
-
             self.fused: Optional[FusedSystem] = _cached(diagram, ("fused", options.nodes), lambda: FusedSystem(flat, lay))
             fused = self.fused
             self.engine: Union[CompiledEngine, InterpretedEngine] = _cached(
@@ -92,55 +151,263 @@ class Simulator:
         else:
             self.fused = None
             self.engine = InterpretedEngine(self.numeric, lay, options)
-        # events are fused when every periodic block is symbolic too (else block by block in Python)
-        self._fused_events = self.fused is not None and all(leaf.block.symbolic for leaf in flat.leaves)
+        # sample hits are fused when every periodic block is symbolic too (else block by block in Python)
+        self.fused_hits = self.fused is not None and all(leaf.block.symbolic for leaf in flat.leaves)
+        self.has_events = bool(lay.n_witness or lay.n_time_events)
         self.result = SimulationResult(flat, lay)
         self.result.engine = self.engine.name
-        self._initialized = False
+        self._state: Optional[RunState] = None
+        self._closed = False
+        self._finalizer: Optional[weakref.finalize] = None
+        self.backend = (backend or NumericBackend)(self)
 
     # ------------------------------------------------------------ public
     @property
+    def state(self) -> RunState:
+        """The run's state (started on first access)."""
+        if self._state is None:
+            self.initialize()
+        assert self._state is not None
+        return self._state
+
+    @property
+    def started(self) -> bool:
+        """Whether the run has started (its state exists)."""
+        return self._state is not None
+
+    @property
     def time(self) -> float:
         """Current simulation time [s]."""
-        return self._t if self._initialized else self.context.time
+        return self._state.t if self._state is not None else float(self.initial_context.time)
+
+    @property
+    def context(self) -> Context:
+        """A snapshot of the run as a :class:`Context`: states, parameters, time and
+        the pending schedule (held outputs, delay histories, events). A new
+        :class:`Simulator` from it continues this run exactly."""
+        if self._state is None:
+            return self.initial_context.copy()
+        return snapshot_context(self.initial_context, self.layout, self._state)
 
     def advance_to(self, stop_time: float) -> SimulationResult:
-        """Simulate up to ``stop_time`` (inclusive of events at ``stop_time``)."""
+        """Simulate up to ``stop_time`` [s], events at ``stop_time`` included."""
+        stop = check_time(stop_time, "stop_time")
+        if stop < self.time:
+            raise SimulationError(
+                "cannot advance backwards in time", expected=f"stop_time >= {self.time!r} s (the current time)",
+                found=f"stop_time = {stop!r} s", hint="start a new Simulator (or simulate from a context) to go back",
+            )
+        if self._closed:
+            raise SimulationError("the run was closed", hint="start a new Simulator")
         if self.options.method == "rk4":
-            return self._advance_unrolled(float(stop_time))
-        if not self._initialized:
-            self._initialize()
-        stop = float(stop_time)
+            return self._advance_unrolled(stop)
         try:
-            self._run(stop)
-        except SimulationError as exc:
-            exc.partial_result = self.result
+            self.initialize()
+            while (span := self.next_interval(stop)) is not None:
+                self.backend.interval(*span)
+        except (SimulationError, KeyboardInterrupt) as exc:
+            exc.partial_result = self.result  # type: ignore[union-attr]
+            self.close()
+            raise
+        except BaseException:
+            self.close()
             raise
         return self.result
 
+    def close(self) -> None:
+        """Close the run's resources (each exactly once); the run cannot continue."""
+        if self._finalizer is not None:
+            self._finalizer()
+        self._closed = True
+
+    def __enter__(self) -> "Simulator":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------ stepping API
+    def initialize(self) -> None:
+        """Start the run: unpack the context, open run resources, set up histories."""
+        if self._state is not None:
+            return
+        ctx, lay, flat = self.initial_context, self.layout, self.flat
+        t = float(ctx.time)
+        xc = np.concatenate([np.asarray(x, float) for x in ctx._xc]) if ctx._xc else np.zeros(0)
+        xd = np.concatenate([np.asarray(x, float).reshape(-1) for x in ctx._xd]) if ctx._xd else np.zeros(0)
+        p = np.concatenate([lay.pack_params(i, ctx._params[i]) for i in range(len(flat.leaves))]) if flat.leaves else np.zeros(0)
+        ext = np.zeros(lay.n_external)
+        for name, sl in lay.external.items():
+            ext[sl] = ctx.fixed_input(name)
+        saved: Optional[RunState] = ctx.run_state
+        if saved is not None:  # continue a snapshot: its schedule, the context's values
+            st = saved.copy()
+            st.xc, st.xd, st.p, st.ext = xc, xd, p, ext
+        else:
+            st = self._fresh_state(t, xc, xd, p, ext)
+        self._state = st
+        self._open_resources(st)
+        if saved is None:
+            self.backend.start()
+
+    def next_interval(self, stop: float) -> Optional[tuple[float, float]]:
+        """Process the events due now; the next interval ``(ta, tb)`` to integrate,
+        or None when the run has reached ``stop``."""
+        st = self.state
+        t = st.t
+        after = None
+        for _ in range(self.options.max_event_iterations):
+            if not st.events_done:
+                after = self.backend.instant()
+            st.events_done = True
+            if not (st.next_times.size and st.next_times.min() <= t):
+                break
+            st.events_done = False  # a time event became due at this instant
+        else:
+            raise EventIterationError("time events at one instant did not settle", time=t)
+        if t >= stop:
+            if after is not None:  # record the values just after the final events
+                self.backend.record_final(t, after)
+            return None
+        clock = self.flat.clock
+        tb = stop
+        if st.next_tick is not None:
+            tb = min(tb, clock.to_time(st.next_tick))
+        if st.next_times.size:
+            tb = min(tb, float(st.next_times.min()))
+        tol = 1e-12 * max(1.0, abs(t))
+        while st.breaks and st.breaks[0] <= t + tol:
+            st.breaks.pop(0)
+        if st.breaks and st.breaks[0] < tb - tol:
+            tb = st.breaks[0]
+        if tb - t > self._max_interval * (1 + 1e-12):
+            tb = t + self._max_interval
+        return t, tb
+
+    def history_vector(self, ta: float, tb: float) -> np.ndarray:
+        """The delay-history parameters for the interval ``[ta, tb]``."""
+        return self.backend.history_vector(ta, tb)
+
+    def interval_data(self, ta: float, tb: float) -> IntervalData:
+        """Everything held fixed while the continuous state is integrated on ``[ta, tb]``."""
+        st = self.state
+        return IntervalData(st.xd, st.held, self.history_vector(ta, tb), st.p, st.ext, st.resources or None)
+
+    def integrate(self, ta: float, tb: float, data: IntervalData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Integrate from the current state over ``[ta, tb]``: ``(times, xc, signals)``."""
+        try:
+            return self.engine.integrate(ta, tb, self.state.xc, data)
+        except SolverError:
+            self._diagnose(ta, tb, data)
+            raise
+
+    def accept(self, ta: float, tb: float, data: IntervalData, times: np.ndarray, xs: np.ndarray, sig: np.ndarray) -> None:
+        """Record an integrated interval and move the run to its end."""
+        lay, st = self.layout, self.state
+        if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(xs))):
+            self._diagnose(ta, tb, data)
+            raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
+        if st.final_point:  # the next interval starts with the same values
+            self.result.drop_last()
+            st.final_point = False
+        self.result.append(times, xs, sig)
+        st.xc = xs[-1].copy()
+        st.t = tb
+        st.events_done = False
+        for slot, track in zip(lay.delays, st.tracks):
+            sid = self.flat.leaves[slot.leaf].input_signals[slot.spec.port_index]
+            track.add(ta, tb, fit(sig[:, lay.signal[sid]]))
+            bisect.insort(st.breaks, tb + slot.spec.delay_s)
+            track.forget_before(tb - 2 * slot.spec.delay_s)
+
+    # ------------------------------------------------------------ set-up
+    @property
+    def _max_interval(self) -> float:
+        delays = [slot.spec.delay_s for slot in self.layout.delays]
+        return self.options.max_interval_s or min(delays + [1.0])
+
+    def _fresh_state(self, t: float, xc: np.ndarray, xd: np.ndarray, p: np.ndarray, ext: np.ndarray) -> RunState:
+        lay, flat = self.layout, self.flat
+        clock = flat.clock
+        next_tick: Optional[int] = None
+        if flat.rates:  # the first instant at or after the start where some rate hits
+            start = clock.ticks_at_or_after(to_fraction(t))
+            next_tick = min(clock.next_hit(r, start) for r in range(len(flat.rates)))
+        tracks = [HistoryTrack(slot.width, lay.nodes, slot.spec.initial_history) for slot in lay.delays]
+        breaks: list[float] = []
+        max_interval = self._max_interval
+        for slot, track in zip(lay.delays, tracks):
+            tau = slot.spec.delay_s
+            a0 = t - tau
+            cuts = sorted({a0, t, *[b for b in slot.spec.history_breakpoints if a0 < b < t]})
+            edges = [cuts[0]]
+            for b in cuts[1:]:
+                n = max(1, int(np.ceil((b - edges[-1]) / max_interval - 1e-9)))
+                start_e = edges[-1]
+                edges += [start_e + (b - start_e) * (k + 1) / n for k in range(n)]
+            for a, b in zip(edges[:-1], edges[1:]):
+                track.add_initial(a, b)
+                bisect.insort(breaks, b + tau)
+        return RunState(
+            t=t, next_tick=next_tick, xc=xc, xd=xd, held=np.zeros(lay.n_held), p=p, ext=ext, tracks=tracks,
+            breaks=breaks, signs=np.zeros(lay.n_witness), next_times=np.full(lay.n_time_events, np.inf),
+        )
+
+    def _open_resources(self, st: RunState) -> None:
+        leaves = self.layout.resource_leaves
+        if not leaves:
+            return
+        st.resources = [None] * len(self.flat.leaves)
+        opened: list[tuple[Any, Any]] = []
+        for li in leaves:
+            spec = self.flat.leaves[li].block.run_resource
+            assert spec is not None
+            params = self.layout.unpack_params(li, st.p[self.layout.params[li]])
+            try:
+                handle = spec.open(st.t, params)
+            except BaseException:
+                _close_all(opened)
+                raise
+            st.resources[li] = handle
+            opened.append((spec.close, handle))
+        self._finalizer = weakref.finalize(self, _close_all, opened)
+
+    def _diagnose(self, ta: float, tb: float, data: IntervalData) -> None:
+        """Re-run the interval block by block to name the block that produced NaN."""
+        probe = InterpretedEngine(self.numeric, self.layout, self.options.with_(rtol=1e-6, atol=1e-8, method="RK45"))
+        try:
+            probe.integrate(ta, tb, self.state.xc, data)
+        except NonFiniteValueError:
+            raise
+        except (SimulationError, ValueError, ArithmeticError):
+            return
+
+    # ------------------------------------------------------------ whole-run path
     def _advance_unrolled(self, stop: float) -> SimulationResult:
         """method='rk4': the whole run is one call of a compiled function."""
         from .unrolled import raise_if_not_unrollable, unrolled_run
 
-        if self._initialized:
+        if self._state is not None:
             raise SimulationError(
                 "a method='rk4' run is compiled from its start to its stop time: call advance_to once",
-                found=f"second advance_to({stop!r}) at t = {self._t!r}",
+                found=f"second advance_to({stop!r}) at t = {self._state.t!r}",
                 hint="simulate to the final time in one call, or use method='bdf'",
             )
         raise_if_not_unrollable(self)
         run = unrolled_run(self, stop)
-        self._initialize()
-        out = run.function(self._xc, self._xdv, self._held, self._p, self._ext)
-        self._fill_unrolled(run, *(np.asarray(v) for v in out))
+        self.initialize()
+        st = self.state
+        out = run.function(st.xc, st.xd, st.held, st.p, st.ext)
+        self.fill_unrolled(run, *(np.asarray(v) for v in out))
         return self.result
 
-    def _fill_unrolled(self, run: Any, xs: np.ndarray, sig: np.ndarray, xc: np.ndarray, xd: np.ndarray, held: np.ndarray) -> None:
+    def fill_unrolled(self, run: Any, xs: np.ndarray, sig: np.ndarray, xc: np.ndarray, xd: np.ndarray, held: np.ndarray) -> None:
+        """Record the outputs of a whole-run function and move the run to its end."""
         if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(sig))):
             bad = np.flatnonzero(~(np.all(np.isfinite(sig), axis=0) & np.all(np.isfinite(xs), axis=0)))
             raise NonFiniteValueError(
                 "a signal became NaN or infinite", time=f"first at t = {run.times[bad[0]]!r} s",
-                hint="simulate with method='bdf' to name the block", 
+                hint="simulate with method='bdf' to name the block",
             )
         start = 0
         for size in run.piece_sizes:  # one piece per interval, as recorded by the scheduler
@@ -148,182 +415,283 @@ class Simulator:
             self.result.append(run.times[cols].copy(), xs[:, cols].T.copy(), sig[:, cols].T.copy())
             start += size
         self.result.events = list(run.events)
-        self._xc, self._xdv, self._held = xc.reshape(-1), xd.reshape(-1), held.reshape(-1)
-        self._t = float(run.times[-1]) if run.times.size else self._t
+        st = self.state
+        st.xc, st.xd, st.held = xc.reshape(-1), xd.reshape(-1), held.reshape(-1)
+        st.t = float(run.times[-1]) if run.times.size else st.t
+        st.events_done = True
 
-    # ------------------------------------------------------------ set-up
-    def _initialize(self) -> None:
-        ctx, lay, flat = self.context, self.layout, self.flat
-        self._t = float(ctx.time)
-        self._xc = np.concatenate([np.asarray(x, float) for x in ctx._xc]) if ctx._xc else np.zeros(0)
-        self._xdv = np.concatenate([np.asarray(x, float).reshape(-1) for x in ctx._xd]) if ctx._xd else np.zeros(0)
-        self._p = np.concatenate([lay.pack_params(i, ctx._params[i]) for i in range(len(flat.leaves))]) if flat.leaves else np.zeros(0)
-        self._ext = np.zeros(lay.n_external)
-        for name, sl in lay.external.items():
-            self._ext[sl] = ctx.fixed_input(name)
-        self._held = np.zeros(lay.n_held)
-        self._init_held()
-        clock = flat.clock
-        if flat.rates:  # the first instant at or after the start where some rate hits
-            start = clock.ticks_at_or_after(to_fraction(self._t))
-            self._next_tick: Optional[int] = min(clock.next_hit(r, start) for r in range(len(flat.rates)))
-        else:
-            self._next_tick = None
-        delays = [slot.spec.delay_s for slot in lay.delays]
-        self._max_interval = self.options.max_interval_s or min(delays + [1.0])
-        self._tracks = [HistoryTrack(slot.width, lay.nodes, slot.spec.initial_history) for slot in lay.delays]
-        self._breaks: list[float] = []
-        for slot, track in zip(lay.delays, self._tracks):
-            tau = slot.spec.delay_s
-            a0 = self._t - tau
-            cuts = sorted({a0, self._t, *[b for b in slot.spec.history_breakpoints if a0 < b < self._t]})
-            edges = [cuts[0]]
-            for b in cuts[1:]:
-                n = max(1, int(np.ceil((b - edges[-1]) / self._max_interval - 1e-9)))
-                start = edges[-1]
-                edges += [start + (b - start) * (k + 1) / n for k in range(n)]
-            for a, b in zip(edges[:-1], edges[1:]):
-                track.add_initial(a, b)
-                self._add_break(b + tau)
-        self._final_point = False
-        self._initialized = True
 
-    def _init_held(self) -> None:
-        """Outputs of periodic blocks before their first hit: inputs taken as zero."""
-        lay, flat = self.layout, self.flat
+class NumericBackend:
+    """How a :class:`Simulator` evaluates: numbers, with the engine's functions.
+
+    Whole-run tracing (:mod:`blockrc.simulation.unrolled`) replaces it with a
+    backend that runs the same scheduler on CasADi symbols.
+    """
+
+    def __init__(self, sim: Simulator) -> None:
+        self.sim = sim
+
+    # ------------------------------------------------------------ start
+    def start(self) -> None:
+        """Outputs of periodic blocks before their first hit (rule S4)."""
+        sim = self.sim
+        lay, flat, st = sim.layout, sim.flat, sim.state
         for leaf in flat.leaves:
             if not leaf.is_periodic:
                 continue
-            num = self.numeric.leaves[leaf.index]
+            num = sim.numeric.leaves[leaf.index]
             u = [np.zeros(w) for w in leaf.input_widths] + [
                 np.zeros(leaf.input_widths[d.port_index]) for d in leaf.block.delayed_inputs
             ]
+            res = st.resources[leaf.index] if st.resources else None
             for j, sid in enumerate(leaf.output_signals):
-                self._held[lay.held[sid]] = num.output(
-                    j, self._t, np.zeros(0), self._xdv[lay.xd[leaf.index]], u, self._p[lay.params[leaf.index]]
+                st.held[lay.held[sid]] = num.output(
+                    j, st.t, np.zeros(0), st.xd[lay.xd[leaf.index]], u, st.p[lay.params[leaf.index]], res
                 )
 
-    def _add_break(self, t: float) -> None:
-        bisect.insort(self._breaks, t)
-
-    # ------------------------------------------------------------ main loop
-    def _run(self, stop: float) -> None:
-        while (span := self._next_interval(stop)) is not None:
-            self._interval(*span)
-
-    def _next_interval(self, stop: float) -> Optional[tuple[float, float]]:
-        """Process the events due now; the next interval to integrate, or None at ``stop``."""
-        clock = self.flat.clock
-        t = self._t
-        event_signals = None
-        if self._next_tick is not None and clock.to_time(self._next_tick) <= t:
-            event_signals = self._events(self._next_tick)
-        if t >= stop:
-            if event_signals is not None:  # record the values just after the final event
-                self._record_final(t, event_signals)
-            return None
-        tb = stop
-        if self._next_tick is not None:
-            tb = min(tb, clock.to_time(self._next_tick))
-        tol = 1e-12 * max(1.0, abs(t))
-        while self._breaks and self._breaks[0] <= t + tol:
-            self._breaks.pop(0)
-        if self._breaks and self._breaks[0] < tb - tol:
-            tb = self._breaks[0]
-        if tb - t > self._max_interval * (1 + 1e-12):
-            tb = t + self._max_interval
-        return t, tb
-
-    def _record_final(self, t: float, signals: np.ndarray) -> None:
-        self.result.append(np.array([t]), self._xc[None, :].copy(), signals[None, :])
-        self._final_point = True
-
-    def _history_vector(self, ta: float, tb: float) -> np.ndarray:
-        hist = np.zeros(self.layout.n_history)
-        for slot, track in zip(self.layout.delays, self._tracks):
+    def history_vector(self, ta: float, tb: float) -> np.ndarray:
+        """The delay-history parameters for the interval ``[ta, tb]``."""
+        sim = self.sim
+        hist = np.zeros(sim.layout.n_history)
+        for slot, track in zip(sim.layout.delays, sim.state.tracks):
             hist[slot.history] = track.parameter_vector(0.5 * (ta + tb) - slot.spec.delay_s)
         return hist
 
-    def _xd_list(self) -> list[np.ndarray]:
-        return [self._xdv[sl] for sl in self.layout.xd]
-
-    def _events(self, tick: int) -> np.ndarray:
-        flat, clock = self.flat, self.flat.clock
-        t = clock.to_time(tick)
-        hitting = frozenset(r for r in range(len(flat.rates)) if clock.hits(r, tick))
-        sig = self._event_values(t, hitting, self._history_vector(t, t))
-        self.result.events.append(t)
-        self._next_tick = min(clock.next_hit(r, tick + 1) for r in range(len(flat.rates)))
+    # ------------------------------------------------------------ one instant
+    def instant(self) -> Optional[np.ndarray]:
+        """Apply the events due at the current time (rules E1-E5); the signals just
+        after them, or None if nothing happened."""
+        sim = self.sim
+        st, lay, clock = sim.state, sim.layout, sim.flat.clock
+        t = st.t
+        sig: Optional[np.ndarray] = None
+        acted = False
+        first = not st.started
+        st.started = True
+        if first and lay.n_time_events:
+            self._announce(t, np.zeros(lay.n_time_events, dtype=bool))
+        if st.pending is not None:  # E1: the located crossing
+            fired, st.pending = st.pending, None
+            st.signs[fired] = -st.signs[fired]  # they crossed to the other side
+            self._act(t, fired, np.zeros(lay.n_time_events, dtype=bool))
+            self._zeno(t)
+            acted = True
+        timed = np.zeros(lay.n_time_events, dtype=bool)
+        if lay.n_time_events:
+            timed = st.next_times <= t
+            if timed.any():  # E2: time events
+                self._act(t, np.zeros(lay.n_witness, dtype=bool), timed)
+                acted = True
+        hit = st.next_tick is not None and clock.to_time(st.next_tick) <= t
+        if hit:  # E2: the sample hit (S2)
+            sig = self._hit(st.next_tick)  # type: ignore[arg-type]
+        if lay.n_witness and (acted or hit or first):
+            if self._iterate(t):  # E4: crossings caused by the jumps
+                acted = True
+        if lay.n_time_events and (acted or hit):
+            self._announce(t, timed)
+        if acted:
+            sig = self._signals_now()
         return sig
 
-    def _event_values(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
+    def _data(self) -> IntervalData:
+        t = self.sim.state.t
+        return self.sim.interval_data(t, t)
+
+    def _signals_now(self) -> np.ndarray:
+        sim = self.sim
+        st = sim.state
+        times, _, sig = _point(sim.engine, st.t, st.xc, self._data())
+        return sig[-1]
+
+    def _act(self, t: float, fired: np.ndarray, timed: np.ndarray) -> None:
+        sim = self.sim
+        st, lay = sim.state, sim.layout
+        _, xc, xd = sim.engine.apply_actions(t, st.xc, self._data(), fired, timed)
+        if not (np.all(np.isfinite(xc)) and np.all(np.isfinite(xd))):
+            raise NonFiniteValueError("an event reset or update is not finite", time=t)
+        st.xc, st.xd = xc, xd
+        for slot in lay.witnesses:
+            if fired[slot.elements].any():
+                sim.result.events.append(Event(t, "state", sim.flat.leaves[slot.leaf].path, slot.spec.name))
+        for slot in lay.time_events:
+            if timed[slot.index]:
+                sim.result.events.append(Event(t, "time", sim.flat.leaves[slot.leaf].path, slot.spec.name))
+        st.final_point = st.final_point  # unchanged: the interval before ends with the values just before
+
+    def _iterate(self, t: float) -> bool:
+        """Fire the witness elements that crossed because of jumps at ``t`` until
+        none does (E4); settle the signs (E7). True if any fired."""
+        sim = self.sim
+        st, lay, opts = sim.state, sim.layout, sim.options
+        fired_any = False
+        for _ in range(opts.max_event_iterations):
+            g, rate = sim.engine.witness(np.array([t]), st.xc[None, :], self._data())
+            now = crossed(g[0], st.signs, lay.witness_rising, lay.witness_falling)
+            st.signs[now] = -st.signs[now]
+            st.signs = settle_signs(st.signs, g[0], rate[0])
+            if not now.any():
+                return fired_any
+            self._act(t, now, np.zeros(lay.n_time_events, dtype=bool))
+            fired_any = True
+        names = sorted({sim.flat.leaves[s.leaf].path + ":" + s.spec.name for s in lay.witnesses})
+        raise EventIterationError(
+            "events at one instant did not settle", time=t, expected=f"at most {opts.max_event_iterations} iterations",
+            found=f"witnesses still crossing: {names[:6]}", hint="a reset that re-triggers its own witness chatters",
+        )
+
+    def _announce(self, t: float, fired: np.ndarray) -> None:
+        """Ask every time event for its next instant; ``fired``: the ones that just fired."""
+        sim = self.sim
+        st, lay = sim.state, sim.layout
+        times = np.asarray(sim.engine.next_times(t, st.xc, self._data()), dtype=float).reshape(-1)
+        for slot in lay.time_events:
+            value = times[slot.index]
+            if np.isnan(value) or (fired[slot.index] and value <= t):
+                raise EventError(
+                    "a time event does not advance", block=sim.flat.leaves[slot.leaf].path, port=slot.spec.name,
+                    time=t, expected=f"next_time > {t!r} s after the event", found=float(value),
+                    hint="next_time must announce an instant after the one just processed (or inf)",
+                )
+        st.next_times = times
+
+    def _zeno(self, t: float) -> None:
+        sim = self.sim
+        st, opts = sim.state, sim.options
+        if t - st.last_state_event < opts.zeno_gap_s:
+            st.short_gaps += 1
+        else:
+            st.short_gaps = 0
+        st.last_state_event = t
+        if st.short_gaps >= opts.zeno_events:
+            recent = [e for e in sim.result.events[-3 * opts.zeno_events:] if e.kind == "state"]
+            blocks = sorted({f"{e.block}:{e.name}" for e in recent})
+            raise ZenoError(
+                "state events accumulate (Zeno behaviour or chattering)", time=t,
+                found=f"{opts.zeno_events} consecutive events less than {opts.zeno_gap_s} s apart, from {blocks[:4]}",
+                hint="model what happens at the accumulation point (e.g. a ball comes to rest below a speed), "
+                "or add hysteresis to the switching block",
+            )
+
+    def _hit(self, tick: int) -> np.ndarray:
+        sim = self.sim
+        st, flat, clock = sim.state, sim.flat, sim.flat.clock
+        t = clock.to_time(tick)
+        hitting = frozenset(r for r in range(len(flat.rates)) if clock.hits(r, tick))
+        sig = self.sample_hit(t, hitting, sim.history_vector(t, t))
+        sim.result.events.append(Event(t))
+        st.next_tick = min(clock.next_hit(r, tick + 1) for r in range(len(flat.rates)))
+        return sig
+
+    def sample_hit(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
         """Evaluate and update the blocks of the rates ``hitting`` at ``t``; the signals."""
+        sim = self.sim
+        st = sim.state
         sig = None
-        if self._fused_events:
-            assert isinstance(self.engine, CompiledEngine)
-            out = self.engine.event_function(hitting)(t, self._xc, self._xdv, self._held, hist, self._p, self._ext)
+        if sim.fused_hits:
+            assert isinstance(sim.engine, CompiledEngine)
+            out = sim.engine.event_function(hitting)(t, st.xc, st.xd, st.held, hist, st.p, st.ext)
             sig, xd, held = (np.asarray(v).reshape(-1) for v in out)
             if np.all(np.isfinite(sig)) and np.all(np.isfinite(xd)):
-                self._xdv, self._held = xd, held
+                st.xd, st.held = xd, held
             else:
                 sig = None  # evaluate block by block: names the block that produced NaN
         if sig is None:
-            sig = self._events_numeric(t, hitting, hist)
+            sig = self._hit_numeric(t, hitting, hist)
         return sig
 
-    def _events_numeric(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
-        flat, lay = self.flat, self.layout
-        xd = self._xd_list()
-        sig = self.numeric.signals(t, self._xc, xd, self._held, hist, self._p, self._ext, set(hitting))
+    def _hit_numeric(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
+        sim = self.sim
+        flat, lay, st = sim.flat, sim.layout, sim.state
+        xd = [st.xd[sl] for sl in lay.xd]
+        res = st.resources or None
+        sig = sim.numeric.signals(t, st.xc, xd, st.held, hist, st.p, st.ext, set(hitting), res)
         new_xd = {}
         for leaf in flat.leaves:
             if leaf.rate in hitting and leaf.block.update_callback is not None:
-                u = self.numeric.leaf_inputs(leaf.index, t, sig, hist)
-                new_xd[leaf.index] = self.numeric.leaves[leaf.index].update(
-                    t, np.zeros(0), xd[leaf.index], u, self._p[lay.params[leaf.index]]
+                u = sim.numeric.leaf_inputs(leaf.index, t, sig, hist)
+                new_xd[leaf.index] = sim.numeric.leaves[leaf.index].update(
+                    t, np.zeros(0), xd[leaf.index], u, st.p[lay.params[leaf.index]], res[leaf.index] if res else None
                 )
-        xdv = self._xdv.copy()
+        xdv = st.xd.copy()
         for i, x in new_xd.items():
             xdv[lay.xd[i]] = x
-        self._xdv = xdv
+        st.xd = xdv
         return sig
 
-    def _interval(self, ta: float, tb: float) -> None:
-        hist = self._history_vector(ta, tb)
-        try:
-            times, xs, sig = self.engine.integrate(ta, tb, self._xc, self._held, hist, self._p, self._ext)
-        except SolverError:
-            self._diagnose(ta, tb, hist)
-            raise
-        self._accept(ta, tb, hist, times, xs, sig)
+    def record_final(self, t: float, signals: np.ndarray) -> None:
+        sim = self.sim
+        sim.result.append(np.array([t]), sim.state.xc[None, :].copy(), signals[None, :])
+        sim.state.final_point = True
 
-    def _accept(self, ta: float, tb: float, hist: np.ndarray, times: np.ndarray, xs: np.ndarray, sig: np.ndarray) -> None:
-        """Record an integrated interval and move the run to its end."""
-        lay = self.layout
-        if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(xs))):
-            self._diagnose(ta, tb, hist)
-            raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
-        if self._final_point:  # the next interval starts with the same values
-            self.result.drop_last()
-            self._final_point = False
-        self.result.append(times, xs, sig)
-        self._xc = xs[-1].copy()
-        self._t = tb
-        for slot, track in zip(lay.delays, self._tracks):
-            sid = self.flat.leaves[slot.leaf].input_signals[slot.spec.port_index]
-            track.add(ta, tb, fit(sig[:, lay.signal[sid]]))
-            self._add_break(tb + slot.spec.delay_s)
-            track.forget_before(tb - 2 * slot.spec.delay_s)
+    # ------------------------------------------------------------ one interval
+    def interval(self, ta: float, tb: float) -> None:
+        """Integrate ``[ta, tb]``; end it early at the first zero crossing (E1)."""
+        sim = self.sim
+        st, lay = sim.state, sim.layout
+        data = sim.interval_data(ta, tb)
+        times, xs, sig = sim.integrate(ta, tb, data)
+        if lay.n_witness and tb > ta:
+            engine = sim.engine
+            g, _ = engine.witness(times, xs, data)
+            # node 0 is the interval's start, already seen (E7)
+            j, signs = first_crossing(g[1:], st.signs, lay.witness_rising, lay.witness_falling)
+            if j is not None:
+                j += 1
+                lo, x_lo = float(times[j - 1]), xs[j - 1]
 
-    def _diagnose(self, ta: float, tb: float, hist: np.ndarray) -> None:
-        """Re-run the interval block by block to name the block that produced NaN."""
-        probe = InterpretedEngine(self.numeric, self.layout, self.options.with_(rtol=1e-6, atol=1e-8, method="RK45"))
+                def guard_at(t: float) -> np.ndarray:
+                    x = engine.state_at(lo, t, x_lo, data)
+                    return engine.witness(np.array([t]), x[None, :], data)[0][0]
+
+                tol = sim.options.event_tol_s * max(1.0, abs(float(times[j])))
+                t_star, _ = locate(
+                    guard_at, lo, g[j - 1], float(times[j]), g[j], signs, lay.witness_rising, lay.witness_falling, tol
+                )
+                if t_star < tb:
+                    times, xs, sig = sim.integrate(ta, t_star, data)
+                g_end, _ = engine.witness(times[-1:], xs[-1:], data)
+                fired = crossed(g_end[0], signs, lay.witness_rising, lay.witness_falling)
+                if not fired.any():  # the re-integration landed a hair before: fire what was located
+                    fired = crossed(guard_at(t_star), signs, lay.witness_rising, lay.witness_falling)
+                st.signs = signs
+                sim.accept(ta, t_star, data, times, xs, sig)
+                st.pending = fired
+                return
+            st.signs = signs
+        sim.accept(ta, tb, data, times, xs, sig)
+
+
+def _point(engine: Any, t: float, xc: np.ndarray, data: IntervalData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Signals at one instant (an interval of zero length)."""
+    return engine.integrate(t, t, xc, data)
+
+
+def _close_all(opened: list[tuple[Any, Any]]) -> None:
+    """Close handles in reverse order, each once; the first failure is raised at the end."""
+    first: Optional[BaseException] = None
+    while opened:
+        close, handle = opened.pop()
+        if close is None:
+            continue
         try:
-            probe.integrate(ta, tb, self._xc, self._held, hist, self._p, self._ext, self._xd_list())
-        except NonFiniteValueError:
-            raise
-        except (SimulationError, ValueError, ArithmeticError):
-            return
+            close(handle)
+        except BaseException as exc:  # noqa: BLE001 - every resource must get its close call
+            first = first or exc
+    if first is not None:
+        raise first
+
+
+def snapshot_context(initial: Context, layout: Layout, st: RunState) -> Context:
+    """A :class:`Context` holding the run state ``st`` (values and schedule)."""
+    ctx = initial.copy()
+    ctx.time = st.t
+    ctx._xc = [st.xc[sl].copy() for sl in layout.xc]
+    ctx._xd = [st.xd[sl].copy() for sl in layout.xd]
+    for i in range(len(layout.flat.leaves)):
+        ctx._params[i] = {k: np.array(v, dtype=float) for k, v in layout.unpack_params(i, st.p[layout.params[i]]).items()}
+    ctx.run_state = st.copy()
+    return ctx
 
 
 def simulate(
@@ -351,8 +719,18 @@ def simulate(
     -------
     SimulationResult
     """
-    options = (options or SimulationOptions()).with_(**option_values) if option_values else (options or SimulationOptions())
-    return Simulator(diagram, context, options).advance_to(stop_time)
+    base = options if options is not None else SimulationOptions()
+    if not isinstance(base, SimulationOptions):
+        raise ParameterError("options must be SimulationOptions", found=type(base).__name__)
+    try:
+        opts = base.with_(**option_values) if option_values else base
+    except TypeError as exc:
+        raise ParameterError("unknown simulation option", found=sorted(option_values), hint=str(exc)) from exc
+    sim = Simulator(diagram, context, opts)
+    try:
+        return sim.advance_to(stop_time)
+    finally:
+        sim.close()
 
 
-__all__ = ["Simulator", "simulate", "compiled_available", "Fraction"]
+__all__ = ["Simulator", "NumericBackend", "simulate", "compiled_available", "check_time", "snapshot_context", "Fraction"]

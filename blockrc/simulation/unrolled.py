@@ -27,6 +27,7 @@ by ``rtol``/``atol``.
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import Any, Optional
 
@@ -39,7 +40,7 @@ from .codegen import compile_functions, compile_library
 from .engines import CompiledEngine
 from .history import fit_matrix
 from .options import SimulationOptions
-from .simulator import Simulator, _cached
+from .simulator import NumericBackend, Simulator, _cached
 
 
 #: Flags for the run's glue code (long, straight-line; optimising it costs minutes of gcc).
@@ -64,21 +65,29 @@ class _Recorder:
             self.pieces[-1] = (times[:-1], xs[:, :-1], sig[:, :-1])
 
 
-class _Tracer(Simulator):
-    """The scheduler run on CasADi MX symbols (values in columns)."""
+class _Tracer:
+    """The scheduler run on CasADi MX symbols (values in columns).
+
+    A :class:`~blockrc.simulation.simulator.Simulator` whose backend is
+    :class:`_TracingBackend`: the same event and interval logic, with the state,
+    held outputs, parameters and inputs as symbols.
+    """
 
     def __init__(self, diagram: Diagram, options: SimulationOptions, externals: Optional[dict[Any, ca.Function]] = None) -> None:
-        super().__init__(diagram, None, options.with_(jit=False))
+        self.sim = sim = Simulator(diagram, None, options.with_(jit=False), backend=lambda s: _TracingBackend(s, self))
         self.externals = externals or {}  # compiled versions of the inner functions, by key
         self.made: dict[Any, ca.Function] = {}  # the inner functions this trace called
-        lay = self.layout
+        self.layout = lay = sim.layout
+        self.options = sim.options
+        self.engine = sim.engine
+        self.flat = sim.flat
         self.sym_xc = ca.MX.sym("xc0", lay.nx)
         self.sym_xd = ca.MX.sym("xd0", lay.n_xd)
         self.sym_held = ca.MX.sym("held0", lay.n_held)
         self.sym_p = ca.MX.sym("p", lay.n_params)
         self.sym_ext = ca.MX.sym("ext", lay.n_external)
         self.rec = _Recorder()
-        self.result.events = self.rec.events  # the base class appends event times here
+        sim.result.events = self.rec.events  # the scheduler appends event times here
         self._step = self._rk4_step()
 
     def _inner(self, key: Any, make: Any) -> ca.Function:
@@ -87,65 +96,25 @@ class _Tracer(Simulator):
             self.made[key] = make()
         return self.externals.get(key, self.made[key])
 
-    def trace(self, stop: float) -> None:
-        self._initialize()
-        self._xc, self._xdv, self._held = self.sym_xc, self.sym_xd, self.sym_held
-        self._p, self._ext = self.sym_p, self.sym_ext
-        self._run(stop)
-
-    # ------------------------------------------------------------ hooks of Simulator
-    def _history_vector(self, ta: float, tb: float) -> Any:
-        parts = []
-        for slot, track in zip(self.layout.delays, self._tracks):
-            a, b, coefs = track.piece_at(0.5 * (ta + tb) - slot.spec.delay_s)
-            parts += [ca.MX(a), ca.MX(b), ca.vec(ca.MX(coefs) if isinstance(coefs, np.ndarray) else coefs)]
-        return ca.vertcat(*parts) if parts else ca.MX(0, 1)
-
-    def _event_values(self, t: float, hitting: frozenset[int], hist: Any) -> Any:
-        assert isinstance(self.engine, CompiledEngine)
-        engine = self.engine
-        fn = self._inner(("event", hitting), lambda: engine.event_function(hitting))
-        sig, self._xdv, self._held = fn(t, self._xc, self._xdv, self._held, hist, self._p, self._ext)
-        return sig
-
-    def _record_final(self, t: float, signals: Any) -> None:
-        self.rec.append(np.array([t]), self._xc, signals)
-        self._final_point = True
-
-    def _interval(self, ta: float, tb: float) -> None:
-        lay = self.layout
-        hist = self._history_vector(ta, tb)
-        assert isinstance(self.engine, CompiledEngine)
-        times = ta + (tb - ta) * self.engine.nodes
-        times[-1] = tb
-        par = ca.vertcat(self._held, hist, self._p, self._ext)
-        xs = self._integrate(times, par)
-        engine = self.engine
-        signals = self._inner(("signals",), lambda: engine.signals_map)
-        sig = signals(ca.DM(times[None, :]), xs, self._held, hist, self._p, self._ext)
-        if self._final_point:
-            self.rec.drop_last()
-            self._final_point = False
-        self.rec.append(times, xs, sig)
-        self._xc = xs[:, -1]
-        self._t = tb
-        fit_k = ca.DM(fit_matrix(len(times)))
-        for slot, track in zip(lay.delays, self._tracks):
-            sid = self.flat.leaves[slot.leaf].input_signals[slot.spec.port_index]
-            rows = lay.signal[sid]
-            track.add(ta, tb, ca.mtimes(fit_k, sig[rows.start : rows.stop, :].T))
-            self._add_break(tb + slot.spec.delay_s)
-            track.forget_before(tb - 2 * slot.spec.delay_s)
+    def trace(self, start: float, stop: float) -> None:
+        sim = self.sim
+        sim.initial_context.time = start
+        sim.initialize()
+        st = sim.state
+        st.xc, st.xd, st.held = self.sym_xc, self.sym_xd, self.sym_held
+        st.p, st.ext = self.sym_p, self.sym_ext
+        while (span := sim.next_interval(stop)) is not None:
+            sim.backend.interval(*span)
 
     # ------------------------------------------------------------ integration
     def _rk4_step(self) -> ca.Function:
         fused = self.engine.fused  # type: ignore[union-attr]
         x, t, h = ca.SX.sym("x", self.layout.nx), ca.SX.sym("t"), ca.SX.sym("h")
-        held, hist, p, ext = fused.held, fused.hist, fused.p, fused.ext
-        par = ca.vertcat(held, hist, p, ext)
+        xd, held, hist, p, ext = fused.xd, fused.held, fused.hist, fused.p, fused.ext
+        par = ca.vertcat(xd, held, hist, p, ext)
 
         def f(tt: Any, xx: Any) -> Any:
-            return fused.ode_fn(tt, xx, held, hist, p, ext)
+            return fused.ode_fn(tt, xx, xd, held, hist, p, ext)
 
         k1 = f(t, x)
         k2 = f(t + h / 2, x + h / 2 * k1)
@@ -153,7 +122,7 @@ class _Tracer(Simulator):
         k4 = f(t + h, x + h * k3)
         return ca.Function("blockrc_rk4_step", [x, t, h, par], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
 
-    def _integrate(self, times: np.ndarray, par: Any) -> Any:
+    def _integrate(self, times: np.ndarray, par: Any, xc: Any) -> Any:
         """States at ``times`` (columns), by RK4 steps of at most ``step_s`` between nodes."""
         if self.layout.nx == 0:
             return ca.MX(0, len(times))
@@ -167,8 +136,62 @@ class _Tracer(Simulator):
             ends.append(len(starts) - 1)
         count = len(starts)
         steps = self._inner(("rk4", count), lambda: self._step.mapaccum(f"blockrc_rk4_{count}", count))
-        states = steps(self._xc, ca.DM(np.array(starts)[None, :]), ca.DM(np.array(sizes)[None, :]), par)
-        return ca.horzcat(self._xc, *[states[:, k] for k in ends])
+        states = steps(xc, ca.DM(np.array(starts)[None, :]), ca.DM(np.array(sizes)[None, :]), par)
+        return ca.horzcat(xc, *[states[:, k] for k in ends])
+
+
+class _TracingBackend(NumericBackend):
+    """The scheduler's evaluation on symbols: inner functions called on MX values."""
+
+    def __init__(self, sim: Simulator, tracer: _Tracer) -> None:
+        super().__init__(sim)
+        self.tracer = tracer
+
+    def history_vector(self, ta: float, tb: float) -> Any:
+        parts = []
+        for slot, track in zip(self.sim.layout.delays, self.sim.state.tracks):
+            a, b, coefs = track.piece_at(0.5 * (ta + tb) - slot.spec.delay_s)
+            parts += [ca.MX(a), ca.MX(b), ca.vec(ca.MX(coefs) if isinstance(coefs, np.ndarray) else coefs)]
+        return ca.vertcat(*parts) if parts else ca.MX(0, 1)
+
+    def sample_hit(self, t: float, hitting: frozenset[int], hist: Any) -> Any:
+        st = self.sim.state
+        engine = self.sim.engine
+        assert isinstance(engine, CompiledEngine)
+        fn = self.tracer._inner(("event", hitting), lambda: engine.event_function(hitting))
+        sig, st.xd, st.held = fn(t, st.xc, st.xd, st.held, hist, st.p, st.ext)
+        return sig
+
+    def record_final(self, t: float, signals: Any) -> None:
+        self.tracer.rec.append(np.array([t]), self.sim.state.xc, signals)
+        self.sim.state.final_point = True
+
+    def interval(self, ta: float, tb: float) -> None:
+        sim, tracer = self.sim, self.tracer
+        lay, st = sim.layout, sim.state
+        hist = self.history_vector(ta, tb)
+        engine = sim.engine
+        assert isinstance(engine, CompiledEngine)
+        times = ta + (tb - ta) * engine.nodes
+        times[-1] = tb
+        par = ca.vertcat(st.xd, st.held, hist, st.p, st.ext)
+        xs = tracer._integrate(times, par, st.xc)
+        signals = tracer._inner(("signals",), lambda: engine.signals_map)
+        sig = signals(ca.DM(times[None, :]), xs, st.xd, st.held, hist, st.p, st.ext)
+        if st.final_point:
+            tracer.rec.drop_last()
+            st.final_point = False
+        tracer.rec.append(times, xs, sig)
+        st.xc = xs[:, -1]
+        st.t = tb
+        st.events_done = False
+        fit_k = ca.DM(fit_matrix(len(times)))
+        for slot, track in zip(lay.delays, st.tracks):
+            sid = sim.flat.leaves[slot.leaf].input_signals[slot.spec.port_index]
+            rows = lay.signal[sid]
+            track.add(ta, tb, ca.mtimes(fit_k, sig[rows.start : rows.stop, :].T))
+            bisect.insort(st.breaks, tb + slot.spec.delay_s)
+            track.forget_before(tb - 2 * slot.spec.delay_s)
 
 
 class UnrolledRun:
@@ -201,10 +224,11 @@ class UnrolledRun:
         self.events = list(tracer.rec.events)
         xs = ca.horzcat(*[p[1] for p in pieces]) if pieces else ca.MX(tracer.layout.nx, 0)
         sig = ca.horzcat(*[p[2] for p in pieces]) if pieces else ca.MX(tracer.layout.n_signals, 0)
+        end = tracer.sim.state
         fn = ca.Function(
             "blockrc_run",
             [tracer.sym_xc, tracer.sym_xd, tracer.sym_held, tracer.sym_p, tracer.sym_ext],
-            [xs, sig, tracer._xc, tracer._xdv, tracer._held],
+            [xs, sig, end.xc, end.xd, end.held],
             ["xc0", "xd0", "held0", "p", "ext"], ["xs", "signals", "xc", "xd", "held"],
         )
         if inner_library is not None:  # the glue: straight-line calls and copies, -O0 compiles fast
@@ -217,8 +241,7 @@ class UnrolledRun:
         diagram: Diagram, start: float, stop: float, options: SimulationOptions, externals: Optional[dict[Any, ca.Function]]
     ) -> "_Tracer":
         tracer = _Tracer(diagram, options, externals)
-        tracer.context.time = start
-        tracer.trace(stop)
+        tracer.trace(start, stop)
         return tracer
 
     def mapped(self, n: int) -> ca.Function:
@@ -231,12 +254,20 @@ class UnrolledRun:
 def unrolled_run(sim: Simulator, stop: float) -> UnrolledRun:
     """The (cached) unrolled run of ``sim``'s diagram over ``[sim.time, stop]``."""
     o = sim.options
-    key = ("unrolled", float(sim.context.time), float(stop), o.nodes, o.step_s, o.max_interval_s, o.jit)
-    return _cached(sim.diagram, key, lambda: UnrolledRun(sim.diagram, float(sim.context.time), float(stop), o))
+    start = sim.time
+    key = ("unrolled", start, float(stop), o.nodes, o.step_s, o.max_interval_s, o.jit)
+    return _cached(sim.diagram, key, lambda: UnrolledRun(sim.diagram, start, float(stop), o))
 
 
 def raise_if_not_unrollable(sim: Simulator) -> None:
-    """Raise unless every block of ``sim``'s diagram is symbolic (needed to trace the run)."""
+    """Raise unless the run can be traced: every block symbolic, no state or time events."""
+    if sim.has_events:
+        names = [leaf.path for leaf in sim.flat.leaves if leaf.block.witnesses or leaf.block.time_events]
+        raise SimulationError(
+            "method='rk4' compiles the whole run ahead of time and cannot place events whose instants depend on values",
+            found=f"blocks with witnesses or time events: {names[:5]}",
+            hint="use method='bdf' (CVODES, compiled) or the interpreted path",
+        )
     bad = [leaf.path for leaf in sim.flat.leaves if not leaf.block.symbolic]
     if bad:
         raise SimulationError(

@@ -8,7 +8,9 @@ import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Optional, Sequence, Union
+from typing import Any, Mapping, Optional, Sequence, Union
+
+import numpy as np
 
 from ...errors import FmuError, ParameterError
 from ...framework.diagram import Diagram
@@ -155,11 +157,14 @@ def export_fmu(
         )
     name = model_name or path.stem
     identifier = _identifier(name)
-    fused = FusedSystem(flat, layout)
-    if flat.rates and not hasattr(fused, "event_fn"):
-        raise FmuError("this blockrc has no fused event functions (FusedSystem.event_fn)", block=diagram.name,
-                       found=f"{len(flat.rates)} periodic rates", hint="update blockrc")
+    if layout.n_witness or layout.n_time_events:
+        leaf = next(lf for lf in flat.leaves if lf.block.witnesses or lf.block.time_events)
+        raise FmuError(
+            "exporting diagrams with state or time events is not supported yet", block=leaf.path,
+            found="witnesses or time events", hint="export a diagram whose blocks act only at sample instants",
+        )
     values = start_values(flat, layout)
+    fused = FixedDiscreteState(FusedSystem(flat, layout), values.xd)
     with_states = fmi_type == "me"
     variables = build_variables(flat, layout, fmi_version, True, with_states, parameters, dict(units or {}), values.xc,
                                 values.p)
@@ -189,7 +194,27 @@ def export_fmu(
     return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks)
 
 
-def _held_outputs(fused: FusedSystem, layout: Layout) -> frozenset[str]:
+class FixedDiscreteState:
+    """A fused system whose continuous functions take ``f(t, xc, held, hist, p, ext)``:
+    the discrete state of non-periodic blocks is fixed (it changes only at state or
+    time events, which exported diagrams do not have)."""
+
+    def __init__(self, fused: FusedSystem, xd0: Any) -> None:
+        import casadi as ca
+
+        self._fused = fused
+        args = [fused.t, fused.xc, fused.held, fused.hist, fused.p, fused.ext]
+        names = ["t", "xc", "held", "hist", "p", "ext"]
+        xd = ca.DM(np.asarray(xd0, dtype=float).reshape(-1, 1)) if fused.xd.numel() else ca.DM.zeros(0, 1)
+        full = [fused.t, fused.xc, xd, fused.held, fused.hist, fused.p, fused.ext]
+        self.signals_fn = ca.Function("blockrc_signals", args, [fused.signals_fn(*full)], names, ["signals"])
+        self.ode_fn = ca.Function("blockrc_ode", args, [fused.ode_fn(*full)], names, ["xdot"])
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._fused, name)
+
+
+def _held_outputs(fused: Any, layout: Layout) -> frozenset[str]:
     """Exported outputs that depend on held values of periodic blocks (they change at events)."""
     import casadi as ca
 

@@ -1,0 +1,50 @@
+"""Records of the events of a run (``result.events``)."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+
+class Event(float):
+    """One processed event: compares and sorts as its time [s].
+
+    Attributes
+    ----------
+    kind : {"sample", "time", "state"}
+        A sample instant (periodic blocks hit), a block's time event, or a located
+        zero crossing of a witness.
+    block : str or None
+        Full path of the block (None for a sample instant).
+    name : str or None
+        The witness or time event's name.
+
+    Examples
+    --------
+    >>> e = Event(0.5, "state", "top/ball", "impact")
+    >>> e == 0.5, e.kind, e.block
+    (True, 'state', 'top/ball')
+    """
+
+    kind: str
+    block: Optional[str]
+    name: Optional[str]
+
+    def __new__(cls, time: float, kind: str = "sample", block: Optional[str] = None, name: Optional[str] = None) -> "Event":
+        obj = super().__new__(cls, time)
+        obj.kind, obj.block, obj.name = kind, block, name
+        return obj
+
+    @property
+    def time(self) -> float:
+        """The event instant [s]."""
+        return float(self)
+
+    def __reduce__(self):  # type: ignore[no-untyped-def]
+        return (Event, (float(self), self.kind, self.block, self.name))
+
+    def __repr__(self) -> str:
+        where = f", {self.block!r}, {self.name!r}" if self.block else ""
+        return f"Event({float(self)!r}, {self.kind!r}{where})"
+
+
+__all__ = ["Event"]
