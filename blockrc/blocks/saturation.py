@@ -25,7 +25,10 @@ class Saturation(LeafBlock):
     ---------
     y = min(max(u, lower), upper)  elementwise
 
-    Timing: inherited.
+    Timing: inherited. With ``zero_crossings`` (the default) the block declares
+    the witnesses ``upper`` (``u - upper``) and ``lower`` (``u - lower``), both
+    directions, one per element: integration intervals end at the corners, so the
+    solver never steps over a kink.
 
     Parameters
     ----------
@@ -37,6 +40,8 @@ class Saturation(LeafBlock):
     width : int, optional
         Signal width (default: the bounds' length if they are vectors, else
         inferred).
+    zero_crossings : bool
+        Locate the corners (default True).
 
     Examples
     --------
@@ -44,7 +49,9 @@ class Saturation(LeafBlock):
     2
     """
 
-    def __init__(self, name: str, lower: Any = -1.0, upper: Any = 1.0, width: Optional[int] = None) -> None:
+    def __init__(
+        self, name: str, lower: Any = -1.0, upper: Any = 1.0, width: Optional[int] = None, zero_crossings: bool = True
+    ) -> None:
         super().__init__(name)
         width = check_optional_width(width, name)
         bounds = {
@@ -73,3 +80,12 @@ class Saturation(LeafBlock):
             self.declare_output(
                 "y", lambda t, x, u, p: ca.fmin(ca.fmax(u[0], p["lower"]), p["upper"]), width=SameAs("u")
             )
+        if zero_crossings:
+            w = n if vector else SameAs("u")
+            self.declare_witness("upper", lambda t, x, u, p: corner(u[0], p["upper"]), "both", width=w)
+            self.declare_witness("lower", lambda t, x, u, p: corner(u[0], p["lower"]), "both", width=w)
+
+
+def corner(u: Any, bound: Any) -> Any:
+    """``u - bound``, or a constant 1 where the bound is infinite (no corner)."""
+    return ca.if_else(ca.fabs(bound) == ca.inf, 1.0, u - bound) if not isinstance(bound, np.ndarray) else u - bound

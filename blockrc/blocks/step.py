@@ -11,10 +11,6 @@ from ..framework.block import LeafBlock
 from ..framework.sample_time import Constant, TimeLike, to_fraction
 from ._checks import broadcast_vectors, real_vector
 
-#: The step block's period is this many step times: one hit in any practical run.
-_PERIOD_IN_STEP_TIMES = 2**40
-
-
 class Step(LeafBlock):
     """Step source: ``initial`` before ``step_time_s``, ``final`` from it on.
 
@@ -26,28 +22,27 @@ class Step(LeafBlock):
     ---------
     y(t) = initial for t < step_time,  y(t) = final for t >= step_time
 
-    Timing: the output is a held (piecewise-constant) signal that switches at
-    the exact instant ``step_time``: the block is periodic with offset
-    ``step_time`` and a period of 2**40 step times, so the scheduler stops the
-    integration at ``step_time`` (the integrators never see the jump inside a
-    step) and the block hits once in any practical run. For ``step_time_s == 0``
-    the block is constant (``final``).
+    Timing: one time event at ``step_time`` (the discrete state records that the
+    step happened): the scheduler ends an integration interval exactly there, so
+    no solver step contains the jump, and a periodic block hitting at the same
+    instant sees ``final`` (rule E2). ``step_time`` is read exactly like a sample
+    time (``0.1`` is one tenth), so it coincides with the ticks of periodic
+    blocks. For ``step_time_s == 0`` the block is constant (``final``).
 
     Parameters
     ----------
     name : str
         Block name.
     step_time_s : float, str or Fraction
-        Switching instant [s], >= 0. Read exactly like a sample time (``0.1`` is
-        one tenth), so it coincides with the ticks of periodic blocks.
+        Switching instant [s], >= 0.
     initial, final : float or array_like
         Output before and after the step (tunable). Defaults 0 and 1.
 
     Examples
     --------
     >>> step = Step("r", 0.5, initial=0.0, final=[1.0, 2.0])
-    >>> step.outputs[0].width, str(step.sample_time)
-    (2, 'periodic(549755813888, offset 1/2)')
+    >>> step.outputs[0].width, [e.name for e in step.time_events]
+    (2, ['step'])
     """
 
     def __init__(self, name: str, step_time_s: TimeLike = 0, initial: Any = 0.0, final: Any = 1.0) -> None:
@@ -72,7 +67,11 @@ class Step(LeafBlock):
             self.declare_sample_time(Constant())
             return
         switch = float(step_time)
-        self.declare_periodic_update(step_time * _PERIOD_IN_STEP_TIMES, step_time)
+        self.declare_discrete_state([0.0])
         self.declare_output(
-            "y", lambda t, x, u, p: ca.if_else(t >= switch, p["final"], p["initial"]), width=width, depends_on=()
+            "y", lambda t, x, u, p: ca.if_else(x.discrete[0] > 0.5, p["final"], p["initial"]), width=width, depends_on=()
+        )
+        self.declare_time_event(
+            "step", lambda t, x, p: ca.if_else(x.discrete[0] > 0.5, ca.inf, switch),
+            update=lambda t, x, u, p: ca.DM([1.0]),
         )

@@ -527,7 +527,8 @@ class NumericBackend:
         fired_any = False
         for _ in range(opts.max_event_iterations):
             g, rate = sim.engine.witness(np.array([t]), st.xc[None, :], self._data())
-            now = crossed(g[0], st.signs, lay.witness_rising, lay.witness_falling)
+            # an element resting exactly on zero at an event instant does not fire again
+            now = crossed(g[0], st.signs, lay.witness_rising, lay.witness_falling) & (g[0] != 0)
             st.signs[now] = -st.signs[now]
             st.signs = settle_signs(st.signs, g[0], rate[0])
             if not now.any():

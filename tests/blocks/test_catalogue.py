@@ -45,6 +45,12 @@ EXAMPLES = {
     "TransportDelay": lambda: library.TransportDelay("b", 0.1),
     "UnitDelay": lambda: library.UnitDelay("b", 0.1),
     "ZeroOrderHold": lambda: library.ZeroOrderHold("b", 0.1),
+    "PulseTrain": lambda: library.PulseTrain("b", 1.0, 0.5),
+    "DeadZone": lambda: library.DeadZone("b"),
+    "Sign": lambda: library.Sign("b"),
+    "CoulombFriction": lambda: library.CoulombFriction("b"),
+    "Relay": lambda: library.Relay("b"),
+    "HitCrossing": lambda: library.HitCrossing("b"),
 }
 
 

@@ -52,7 +52,14 @@ def test_step_time_is_exact_like_a_sample_time():
     b.connect(s.output("y"), z.input("u"))
     r = run_both_paths(b.build(), 0.5)
     assert r.sample("z.y", [0.2, 0.3, 0.4]).ravel().tolist() == [0.0, 1.0, 1.0]
-    assert Step("s", Fraction(1, 3)).sample_time.offset == Fraction(1, 3)
+    # a step at exactly 1/3 s lands on the same instant as the third hit of a 1/9 s sampler
+    b = DiagramBuilder("top")
+    s = b.add(Step("s", Fraction(1, 3)))
+    z = b.add(ZeroOrderHold("z", Fraction(1, 9)))
+    b.connect(s.output("y"), z.input("u"))
+    r = run_both_paths(b.build(), 0.5)
+    assert r.sample("z.y", [1 / 3]).ravel().tolist() == [1.0]
+    assert sorted({float(e) for e in r.events if e.kind == "time"}) == [1 / 3]
 
 
 @pytest.mark.parametrize(
