@@ -177,7 +177,9 @@ class CompiledEngine:
             self._event_fns = fns
         return self._event_fns
 
-    def witness(self, times: np.ndarray, xs: np.ndarray, data: IntervalData) -> tuple[np.ndarray, np.ndarray]:
+    def witness(
+        self, times: np.ndarray, xs: np.ndarray, data: IntervalData, with_rate: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Guard values and their rates at ``times`` (rows: points)."""
         fn = self._state_event_fns()[0]
         n = len(times)
@@ -254,8 +256,11 @@ class InterpretedEngine:
             return xc0.copy()
         return self._solve(ta, tb, xc0, data, np.array([tb])).y[:, -1]
 
-    def witness(self, times: np.ndarray, xs: np.ndarray, data: IntervalData) -> tuple[np.ndarray, np.ndarray]:
-        """Guard values and their rates at ``times`` (rate by a forward difference along the flow)."""
+    def witness(
+        self, times: np.ndarray, xs: np.ndarray, data: IntervalData, with_rate: bool = True
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Guard values and their rates at ``times`` (rate by a forward difference
+        along the flow; zeros unless ``with_rate``)."""
         num = self.numeric
         xd = self._xd_list(data.xd)
         g = np.empty((len(times), self.layout.n_witness))
@@ -263,6 +268,9 @@ class InterpretedEngine:
         for i, (t, x) in enumerate(zip(times, xs)):
             sig = self.signals_at(t, x, data)
             g[i] = num.witness_values(t, x, xd, sig, data.hist, data.p, data.res)
+            if not with_rate:
+                rate[i] = 0.0
+                continue
             f = num.derivatives(t, x, xd, sig, data.hist, data.p, data.res) if self.layout.nx else np.zeros(0)
             dt = 1e-7 * max(1.0, abs(t))
             x2 = x + dt * f

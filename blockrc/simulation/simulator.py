@@ -634,7 +634,7 @@ class NumericBackend:
         times, xs, sig = sim.integrate(ta, tb, data)
         if lay.n_witness and tb > ta:
             engine = sim.engine
-            g, _ = engine.witness(times, xs, data)
+            g, _ = engine.witness(times, xs, data, with_rate=False)
             # node 0 is the interval's start, already seen (E7)
             j, signs = first_crossing(g[1:], st.signs, lay.witness_rising, lay.witness_falling)
             if j is not None:
@@ -643,15 +643,17 @@ class NumericBackend:
 
                 def guard_at(t: float) -> np.ndarray:
                     x = engine.state_at(lo, t, x_lo, data)
-                    return engine.witness(np.array([t]), x[None, :], data)[0][0]
+                    return engine.witness(np.array([t]), x[None, :], data, with_rate=False)[0][0]
 
                 tol = sim.options.event_tol_s * max(1.0, abs(float(times[j])))
                 t_star, _ = locate(
                     guard_at, lo, g[j - 1], float(times[j]), g[j], signs, lay.witness_rising, lay.witness_falling, tol
                 )
+                if tb - t_star <= tol:  # at the interval's end: the crossing belongs to that instant (E2)
+                    t_star = tb
                 if t_star < tb:
                     times, xs, sig = sim.integrate(ta, t_star, data)
-                g_end, _ = engine.witness(times[-1:], xs[-1:], data)
+                g_end, _ = engine.witness(times[-1:], xs[-1:], data, with_rate=False)
                 fired = crossed(g_end[0], signs, lay.witness_rising, lay.witness_falling)
                 if not fired.any():  # the re-integration landed a hair before: fire what was located
                     fired = crossed(guard_at(t_star), signs, lay.witness_rising, lay.witness_falling)

@@ -130,3 +130,178 @@ def test_s9_advance_in_pieces_reaches_the_same_state():
     whole = simulate(d, 1.0)
     assert sim.result["int.y"][-1, 0] == pytest.approx(whole["int.y"][-1, 0], abs=1e-12)
     assert sim.result.events == whole.events
+
+
+# ---------------------------------------------------------------- state and time events (E1-E9)
+import casadi as ca  # noqa: E402
+
+from blockrc import LeafBlock, SimulationOptions, Step  # noqa: E402
+from blockrc.errors import EventIterationError, ZenoError  # noqa: E402
+
+
+class Fall(LeafBlock):
+    """h' = -1 from h0; a witness on h with a configurable action."""
+
+    def __init__(self, name, h0=1.0, direction="falling", reset=None, update=None, xd0=None):
+        super().__init__(name)
+        if xd0 is not None:
+            self.declare_discrete_state(xd0)
+        self.declare_continuous_state([h0], lambda t, x, u, p: ca.DM([-1.0]))
+        self.declare_output("h", lambda t, x, u, p: x.continuous, depends_on=())
+        self.declare_output("m", lambda t, x, u, p: x.discrete if xd0 is not None else ca.DM([0.0]), depends_on=())
+        self.declare_witness("floor", lambda t, x, u, p: x.continuous[0], direction, reset=reset, update=update)
+
+
+def _alone(block, *more):
+    b = DiagramBuilder("s")
+    b.add(block)
+    for m in more:
+        b.add(m)
+    return b.build()
+
+
+def test_e1_crossing_is_located_to_the_tolerance_and_ends_the_interval():
+    r = simulate(_alone(Fall("f", 0.7)), 1.0, rtol=1e-12, atol=1e-14)
+    (t_star,) = [e for e in r.events if e.kind == "state"]
+    assert abs(t_star - 0.7) < 1e-11 and t_star >= 0.7 - 1e-12
+    assert np.count_nonzero(r.time == t_star) == 2  # an interval ends at t* and the next starts there
+
+
+def test_e2_state_event_then_time_event_then_sample_hit_at_one_instant():
+    # a crossing at exactly 0.5 (guard t - 0.5) resets h to 2; a step at 0.5; ZOHs at 0.5 sample after the jumps
+    class AtHalf(LeafBlock):
+        def __init__(self, name):
+            super().__init__(name)
+            self.declare_continuous_state([1.0], lambda t, x, u, p: ca.DM([-1.0]))
+            self.declare_output("h", lambda t, x, u, p: x.continuous, depends_on=())
+            self.declare_witness("half", lambda t, x, u, p: t - 0.5, "rising", reset=lambda t, x, u, p: ca.DM([2.0]))
+
+    f = AtHalf("f")
+    st = Step("st", 0.5)
+    zh = ZeroOrderHold("zh", 0.25)
+    zs = ZeroOrderHold("zs", 0.25)
+    b = DiagramBuilder("s")
+    for blk in (f, st, zh, zs):
+        b.add(blk)
+    b.connect("f.h", "zh.u")
+    b.connect("st.y", "zs.u")
+    r = simulate(b.build(), 0.6, rtol=1e-12, atol=1e-14)
+    kinds = [e.kind for e in r.events if abs(e - 0.5) < 1e-9]
+    assert kinds == ["state", "time", "sample"]
+    assert abs(r.sample("zh.y", 0.55)[0, 0] - 2.0) < 1e-9  # the hit saw the reset
+    assert r.sample("zs.y", 0.55)[0, 0] == 1.0  # and the step
+
+
+def test_e3_actions_see_the_values_just_before_and_chain_within_a_block():
+    class Two(LeafBlock):
+        def __init__(self, name):
+            super().__init__(name)
+            self.declare_discrete_state([0.0, 0.0])
+            self.declare_continuous_state([1.0], lambda t, x, u, p: ca.DM([-1.0]))
+            self.declare_output("m", lambda t, x, u, p: x.discrete, width=2, depends_on=())
+            # both fire at h = 0; the first records h-, the second sees the first's update
+            self.declare_witness("a", lambda t, x, u, p: x.continuous[0], "falling",
+                                 update=lambda t, x, u, p: ca.vertcat(x.continuous[0] + 10, x.discrete[1]))
+            self.declare_witness("b", lambda t, x, u, p: x.continuous[0], "falling",
+                                 update=lambda t, x, u, p: ca.vertcat(x.discrete[0], x.discrete[0] + 1))
+
+    r = simulate(_alone(Two("two")), 1.5, rtol=1e-12, atol=1e-14)
+    m = r["two.m"][-1]
+    assert abs(m[0] - 10.0) < 1e-9  # h- ~ 0
+    assert abs(m[1] - 11.0) < 1e-9  # chained after "a"
+
+
+def test_e4_a_jump_that_crosses_another_witness_fires_at_the_same_instant():
+    # a: h falls through 0 -> its mode jumps to 5; b watches (mode - 3) rising: fires at the same t
+    class Chain(LeafBlock):
+        def __init__(self, name):
+            super().__init__(name)
+            self.declare_discrete_state([0.0, 0.0])
+            self.declare_continuous_state([0.4], lambda t, x, u, p: ca.DM([-1.0]))
+            self.declare_output("m", lambda t, x, u, p: x.discrete, width=2, depends_on=())
+            self.declare_witness("a", lambda t, x, u, p: x.continuous[0], "falling",
+                                 update=lambda t, x, u, p: ca.vertcat(5, x.discrete[1]))
+            self.declare_witness("b", lambda t, x, u, p: x.discrete[0] - 3, "rising",
+                                 update=lambda t, x, u, p: ca.vertcat(x.discrete[0], 1))
+
+    r = simulate(_alone(Chain("c")), 1.0, rtol=1e-12, atol=1e-14)
+    ev = [(e.name, float(e)) for e in r.events if e.kind == "state"]
+    assert [n for n, _ in ev] == ["a", "b"] and ev[0][1] == ev[1][1]
+    assert r["c.m"][-1].tolist() == [5.0, 1.0]
+
+
+def test_e5_events_that_never_settle_raise_a_named_error():
+    # the update flips a mode that the guard reads: it crosses again at once, forever
+    b = DiagramBuilder("s")
+
+    class Flip(LeafBlock):
+        def __init__(self, name):
+            super().__init__(name)
+            self.declare_discrete_state([1.0])
+            self.declare_continuous_state([0.3], lambda t, x, u, p: ca.DM([-1.0]))
+            self.declare_output("h", lambda t, x, u, p: x.continuous, depends_on=())
+            self.declare_witness("w", lambda t, x, u, p: x.discrete[0] * (x.continuous[0] - 0.1), "both",
+                                 update=lambda t, x, u, p: -x.discrete)
+
+    b.add(Flip("flip"))
+    with pytest.raises(EventIterationError, match=r"(?s)did not settle.*time: 0\.2.*s/flip:w"):
+        simulate(b.build(), 1.0, rtol=1e-12, atol=1e-14)
+
+
+def test_e6_accumulating_events_raise_zeno_error_at_the_time():
+    # h' = -1 and each crossing of 0 resets h to half the time left to t = 1: events accumulate at 1
+    f = Fall("f", 0.5, reset=lambda t, x, u, p: 0.5 * (1 - t) + 0 * x.continuous)
+    with pytest.raises(ZenoError, match=r"(?s)accumulate.*8 consecutive events less than 1e-09 s.*s/f:floor") as info:
+        simulate(_alone(f), 2.0, rtol=1e-12, atol=1e-14, zeno_events=8)
+    assert abs(info.value.partial_result.time[-1] - 1.0) < 1e-6
+
+
+def test_e7_a_witness_reset_to_zero_takes_the_side_its_rate_points_to():
+    # h falls to 0, is reset to 0 with h' = +1 afterwards (mode): the next falling crossing is found
+    class Bounce(LeafBlock):
+        def __init__(self, name):
+            super().__init__(name)
+            self.declare_discrete_state([-1.0])
+            self.declare_continuous_state([0.2], lambda t, x, u, p: x.discrete)
+            self.declare_output("h", lambda t, x, u, p: x.continuous, depends_on=())
+            self.declare_witness("floor", lambda t, x, u, p: x.continuous[0], "falling",
+                                 reset=lambda t, x, u, p: ca.DM([0.0]), update=lambda t, x, u, p: ca.DM([1.0]))
+            self.declare_witness("roof", lambda t, x, u, p: x.continuous[0] - 0.001, "rising",
+                                 update=lambda t, x, u, p: ca.DM([-1.0]))
+
+    r = simulate(_alone(Bounce("b")), 0.21, rtol=1e-12, atol=1e-14)
+    floors = [float(e) for e in r.events if e.name == "floor"]
+    assert floors[0] == pytest.approx(0.2, abs=1e-11) and floors[1] == pytest.approx(0.202, abs=1e-11)
+
+
+def test_e8_events_are_recorded_with_both_limits_and_named():
+    r = simulate(_alone(Fall("f", 0.5, reset=lambda t, x, u, p: ca.DM([3.0]))), 1.0, rtol=1e-12, atol=1e-14)
+    (e,) = [e for e in r.events if e.kind == "state"]
+    assert (e.block, e.name) == ("s/f", "floor") and e == float(e)
+    k = np.flatnonzero(r.time == e)
+    assert r["f.h"][k[0], 0] <= 0 and r["f.h"][k[1], 0] == 3.0
+    assert r.sample("f.h", float(e))[0, 0] == 3.0  # right-continuous
+
+
+def test_e9_time_events_land_exactly_and_coincide_with_decimal_hits():
+    b = DiagramBuilder("s")
+    st = b.add(Step("st", 0.3))
+    zoh = b.add(ZeroOrderHold("z", 0.1))
+    b.connect(st.output("y"), zoh.input("u"))
+    r = simulate(b.build(), 0.5)
+    at = [e.kind for e in r.events if e == 0.3]
+    assert at == ["time", "sample"]
+    assert r.sample("z.y", 0.3)[0, 0] == 1.0
+
+
+def test_run_state_snapshot_continues_exactly():
+    d = _alone(Fall("f", 0.5, reset=lambda t, x, u, p: ca.DM([0.3])))
+    whole = simulate(d, 1.5, rtol=1e-12, atol=1e-14)
+    with Simulator(d, options=SimulationOptions(rtol=1e-12, atol=1e-14)) as sim:
+        sim.advance_to(0.6)
+        snap = sim.context
+    assert snap.time == 0.6
+    rest = simulate(d, 1.5, context=snap, rtol=1e-12, atol=1e-14)
+    assert [float(e) for e in rest.events if e.kind == "state"] == pytest.approx(
+        [float(e) for e in whole.events if e.kind == "state" and e > 0.6], abs=1e-12)
+    assert rest["f.h"][-1, 0] == pytest.approx(whole["f.h"][-1, 0], abs=1e-12)
