@@ -126,6 +126,10 @@ class CompiledEngine:
             ) from exc
         return np.asarray(out["xf"]).reshape(-1)
 
+    def flow(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> Any:
+        """``t -> x(t)`` on ``[ta, tb]`` from ``xc0`` at ``ta`` (one integration per call)."""
+        return lambda t: self.state_at(ta, t, xc0, data)
+
     def integrate_batch(
         self, ta: float, tb: float, xc0: np.ndarray, xd: np.ndarray, held: np.ndarray, hist: np.ndarray,
         p: np.ndarray, ext: np.ndarray,
@@ -255,6 +259,24 @@ class InterpretedEngine:
         if not self.layout.nx or tb <= ta:
             return xc0.copy()
         return self._solve(ta, tb, xc0, data, np.array([tb])).y[:, -1]
+
+    def flow(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> Any:
+        """``t -> x(t)`` on ``[ta, tb]``: one solve with dense output, evaluated anywhere in it."""
+        if not self.layout.nx or tb <= ta:
+            return lambda t: xc0.copy()
+        num = self.numeric
+        xd = self._xd_list(data.xd)
+
+        def fun(t: float, x: np.ndarray) -> np.ndarray:
+            sig = num.signals(t, x, xd, data.held, data.hist, data.p, data.ext, res=data.res)
+            return num.derivatives(t, x, xd, sig, data.hist, data.p, data.res)
+
+        sol = solve_ivp(fun, (ta, tb), xc0, method=self.options.method or "DOP853", dense_output=True,
+                        rtol=self.options.rtol, atol=self.options.atol)
+        if sol.status != 0:
+            raise SolverError("the integrator (solve_ivp) failed while locating an event", time=f"in [{ta!r}, {tb!r}] s",
+                              found=sol.message)
+        return lambda t: sol.sol(t).reshape(-1)
 
     def witness(
         self, times: np.ndarray, xs: np.ndarray, data: IntervalData, with_rate: bool = True

@@ -48,7 +48,7 @@ from .history import HistoryTrack, fit
 from .options import SimulationOptions
 from .result import SimulationResult
 from .run_state import RunState
-from .zero_crossing import advance_signs, crossed, first_crossing, locate, settle_signs
+from .zero_crossing import crossed, first_crossing, locate, polynomial_guess, settle_signs
 
 #: Derived, immutable artefacts per diagram (numeric functions, fused graphs).
 _CACHE: "weakref.WeakKeyDictionary[Diagram, dict[Any, Any]]" = weakref.WeakKeyDictionary()
@@ -640,14 +640,16 @@ class NumericBackend:
             if j is not None:
                 j += 1
                 lo, x_lo = float(times[j - 1]), xs[j - 1]
+                flow = engine.flow(lo, float(times[j]), x_lo, data)
 
                 def guard_at(t: float) -> np.ndarray:
-                    x = engine.state_at(lo, t, x_lo, data)
-                    return engine.witness(np.array([t]), x[None, :], data, with_rate=False)[0][0]
+                    return engine.witness(np.array([t]), flow(t)[None, :], data, with_rate=False)[0][0]
 
                 tol = sim.options.event_tol_s * max(1.0, abs(float(times[j])))
+                guess = polynomial_guess(times, g, j, crossed(g[j], signs, lay.witness_rising, lay.witness_falling))
                 t_star, _ = locate(
-                    guard_at, lo, g[j - 1], float(times[j]), g[j], signs, lay.witness_rising, lay.witness_falling, tol
+                    guard_at, lo, g[j - 1], float(times[j]), g[j], signs, lay.witness_rising, lay.witness_falling, tol,
+                    guess=guess,
                 )
                 if tb - t_star <= tol:  # at the interval's end: the crossing belongs to that instant (E2)
                     t_star = tb

@@ -56,24 +56,66 @@ def first_crossing(
     return None, s
 
 
+def polynomial_guess(
+    times: np.ndarray, g: np.ndarray, j: int, elements: np.ndarray
+) -> Optional[float]:
+    """The earliest root in ``(times[j-1], times[j]]`` of the Chebyshev interpolants
+    of the guard ``elements`` through all nodes of the interval (a first guess)."""
+    a, b = float(times[0]), float(times[-1])
+    if not b > a:
+        return None
+    lo, hi = float(times[j - 1]), float(times[j])
+    best: Optional[float] = None
+    for i in np.flatnonzero(elements):
+        coefs = np.polynomial.chebyshev.chebfit(2 * (times - a) / (b - a) - 1, g[:, i], len(times) - 1)
+        roots = np.polynomial.chebyshev.chebroots(coefs)
+        real = roots[np.abs(roots.imag) < 1e-9].real
+        ts = a + (real + 1) * (b - a) / 2
+        ts = ts[(ts > lo) & (ts <= hi)]
+        if ts.size:
+            t = float(ts.min())
+            best = t if best is None else min(best, t)
+    return best
+
+
 def locate(
     guard_at: Callable[[float], np.ndarray],
     lo: float, g_lo: np.ndarray, hi: float, g_hi: np.ndarray,
     signs: np.ndarray, rising: np.ndarray, falling: np.ndarray, tol: float, max_iterations: int = 100,
+    guess: Optional[float] = None,
 ) -> tuple[float, np.ndarray]:
     """Narrow the bracket ``[lo, hi]`` of the earliest crossing to ``tol``.
 
     ``guard_at(t)`` gives the guard values at ``t``. No element crosses at ``lo``
-    (relative to ``signs``), some element does at ``hi``. Returns the bracket's
-    right end and the guard values there.
+    (relative to ``signs``), some element does at ``hi``. A ``guess`` (e.g. from
+    :func:`polynomial_guess`) is tried first, then a point a few tolerances
+    beyond it, so a good guess closes the bracket in two evaluations. Returns the
+    bracket's right end and the guard values there.
     """
     f_lo = g_lo.astype(float).copy()
     f_hi = g_hi.astype(float).copy()
     side = 0
+    trials = [] if guess is None else [guess]
+    follow_up = True  # one point just past the guess, then regula falsi
     for _ in range(max_iterations):
         width = hi - lo
         if width <= tol:
             break
+        if trials:
+            t_m = trials.pop(0)
+            if not lo < t_m < hi:
+                continue
+            g_m = guard_at(t_m)
+            if crossed(g_m, signs, rising, falling).any():
+                hi, g_hi, f_hi = t_m, g_m, g_m.astype(float).copy()
+                nxt = t_m - 0.5 * tol
+            else:
+                lo, f_lo = t_m, g_m.astype(float).copy()
+                nxt = t_m + 0.5 * tol
+            if follow_up and lo < nxt < hi:
+                trials.append(nxt)
+            follow_up = False
+            continue
         active = crossed(g_hi, signs, rising, falling)
         estimates = []
         for i in np.flatnonzero(active):
@@ -97,4 +139,4 @@ def locate(
     return hi, g_hi
 
 
-__all__ = ["crossed", "advance_signs", "settle_signs", "first_crossing", "locate"]
+__all__ = ["crossed", "advance_signs", "settle_signs", "first_crossing", "locate", "polynomial_guess"]
