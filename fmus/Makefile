@@ -1,4 +1,4 @@
-# The seven FMUs of issue 4, each exported and checked by `blockrc export`.
+# The seven FMUs of blockrc's FMI export, each exported and checked by `blockrc export`.
 # make            -> all seven;  make clean -> remove them.
 BLOCKRC ?= blockrc
 

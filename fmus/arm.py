@@ -1,16 +1,17 @@
 """The paper's two-link arm as an FMU: input tau (2), outputs q, qd (2 each).
 
-Parameters J, d, m, lc, l (pairs) and g0 are tunable FMI parameters with units.
-Built by ``blockrc export fmus/arm.py --fmi-version 2|3 --fmi-type me|cs``.
+Parameters J, d, m, lc, l (pairs) and g0 are tunable FMI parameters. Units,
+bounds (lengths, masses, inertias and friction at least 0) and the names of the
+state (``arm.q``, ``arm.qd``) are declared by ``TwoLinkArm`` itself.
+Built by ``blockrc export fmus/arm.py --fmi-version 2|3 --fmi-type me|cs|both``.
 """
 
 from blockrc.framework.diagram import DiagramBuilder
-from blockrc.robots.blocks import PARAMETER_UNITS, TwoLinkArm
+from blockrc.robots.blocks import TwoLinkArm
 
 #: Keywords of :func:`blockrc.fmi.export.export_fmu` for this model.
 FMU_EXPORT = {
     "parameters": [f"arm.{name}" for name in ("J", "d", "m", "lc", "l", "g0")],
-    "units": {"tau": "N.m", "q": "rad", "qd": "rad/s", **PARAMETER_UNITS},
     "description": "two-link planar arm, paper eq. (14) with viscous friction",
     "output_derivatives": True,
     "stop_time": 2.0,

@@ -1,10 +1,13 @@
-"""The whole Fig. 2 loop as an FMU (no inputs): outputs q, qd, q_ref, tau, e, p."""
+"""The whole Fig. 2 loop as an FMU (no inputs): outputs q, qd, q_ref, tau, e, p.
+
+The units come from the arm and the controller blocks and are carried along the
+wires to e, p and q_ref (docs/fmi-export.md, "Units").
+"""
 
 from blockrc.paper.case import PaperCase
 from blockrc.paper.runs import build_scheme
 
 FMU_EXPORT = {
-    "units": {"q": "rad", "qd": "rad/s", "q_ref": "rad", "tau": "N.m", "e": "rad", "p": "rad"},
     "description": "paper Fig. 2: repetitive control of the two-link arm, nominal case",
     "stop_time": 9.0,
     "step_size": 0.05,

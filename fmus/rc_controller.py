@@ -3,13 +3,14 @@
 Everything of ``blockrc.paper.loops.rc_scheme`` except the arm: the B-spline
 generator (ZOH and exact moving averages with delayed reads), the PD
 inverse-dynamics law (16) and the discrete repetitive loop (sampler, internal
-model, FIR H(z)) at the knot span T. Co-Simulation only (delayed reads).
+model, FIR H(z)) at the knot span T. Co-Simulation only (delayed reads). The
+units of q, qd and tau are the controller block's; e and p get rad along the
+wires (the sampled q, the generator's control points).
 """
 
 from blockrc.fmi.export.paper_models import rc_controller
 
 FMU_EXPORT = {
-    "units": {"q": "rad", "qd": "rad/s", "tau": "N.m"},
     "description": "repetitive controller of paper Fig. 2 (generator, PD inverse dynamics, RC loop)",
     "output_derivatives": True,
     "stop_time": 4.5,

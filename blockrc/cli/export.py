@@ -2,7 +2,7 @@
 
 The model file may define ``FMU_EXPORT``, a dict of keywords for
 :func:`blockrc.fmi.export.export_fmu` (``parameters``, ``units``, ``description``,
-``output_derivatives``, ``stop_time``, ``step_size``). The FMU is validated
+``output_derivatives``, ``stop_time``, ``step_size``, ``quantities``). The FMU is validated
 before it is written (FMPy validation, a run through FMPy, comparison with
 blockrc); ``--no-validate`` skips that.
 """
@@ -17,7 +17,7 @@ from typing import Any, Sequence
 from ..fmi.export import SolverSettings, export_fmu
 from .model_file import load_model, parse_model_options
 
-HELP = "export a model file as an FMU (FMI 2/3, ME/CS), checked against blockrc"
+HELP = "export a model file as an FMU (FMI 2/3, ME, CS or both), checked against blockrc"
 MODEL_OPTIONS = True
 
 
@@ -25,8 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the arguments of ``blockrc export``."""
     parser.add_argument("model", type=Path, help="model file (Python, defines build() returning a Diagram)")
     parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
-    parser.add_argument("--fmi-type", choices=("me", "cs"), default="me",
-                        help="me: Model Exchange, cs: Co-Simulation (default me)")
+    parser.add_argument("--fmi-type", choices=("me", "cs", "both"), default="me",
+                        help="me: Model Exchange, cs: Co-Simulation, both: one FMU with both (default me)")
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.fmu", help="the FMU to write")
     parser.add_argument("--solver", choices=("dopri5", "rk4"), default="dopri5",
                         help="co-simulation solver: adaptive Dormand-Prince 5(4) (default) or fixed-step RK4")
@@ -48,10 +48,12 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     start = time.perf_counter()
     report = export_fmu(diagram, args.output, args.fmi_version, args.fmi_type, solver=solver,
                         validate=args.validate, **keywords)
-    kind = "Model Exchange" if report.fmi_type == "me" else "Co-Simulation"
+    kind = " and ".join({"me": "Model Exchange", "cs": "Co-Simulation"}[i] for i in report.interfaces)
     print(f"wrote {report.path} (FMI {report.fmi_version}, {kind}, identifier {report.identifier}) "
           f"in {time.perf_counter() - start:.1f} s")
     print(f"  event functions: {report.rate_sets}, delayed reads: {report.delays}")
     for name, value in report.checks.items():
         print(f"  {name}: {value}")
+    for warning in report.warnings:
+        print(f"  warning: {warning}")
     return 0

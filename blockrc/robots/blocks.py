@@ -9,12 +9,28 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
+from ..framework.quantities import Quantities, Quantity, StatePart
 from .inverse_dynamics import PD_KP, PD_KV, PID_KI, PID_KP, PID_KV, inverse_dynamics_torque, pd_law, pid_law
 from .parameters import PARAMETER_NAMES, ArmParameters, ArmSymbols
 from .two_link_arm import forward_dynamics
 
 #: Parameter units, for reports and the FMI model description.
 PARAMETER_UNITS = {"J": "kg.m2", "d": "N.m.s/rad", "m": "kg", "lc": "m", "l": "m", "g0": "m/s2"}
+_PARAMETER_WORDS = {"J": "link inertias about the centres of mass", "d": "viscous joint friction",
+                    "m": "link masses", "lc": "distances of the centres of mass from the joints",
+                    "l": "link lengths", "g0": "gravitational acceleration"}
+#: Physical parameters of the arm: all but gravity are non-negative.
+ARM_PARAMETER_QUANTITIES = {
+    name: Quantity(unit, min=None if name == "g0" else 0.0, description=_PARAMETER_WORDS[name])
+    for name, unit in PARAMETER_UNITS.items()
+}
+#: The arm's joint signals.
+JOINT_QUANTITIES = {
+    "q": Quantity("rad", description="joint angles"),
+    "qd": Quantity("rad/s", description="joint velocities"),
+    "qdd": Quantity("rad/s2", description="joint accelerations"),
+    "tau": Quantity("N.m", description="joint torques"),
+}
 
 
 def _declare_arm_parameters(block: LeafBlock, params: ArmParameters) -> None:
@@ -65,6 +81,11 @@ class TwoLinkArm(LeafBlock):
         self.declare_continuous_state(x0, self._derivative_cb)
         self.declare_output("q", lambda t, x, u, p: x.continuous[0:2], width=2, depends_on=())
         self.declare_output("qd", lambda t, x, u, p: x.continuous[2:4], width=2, depends_on=())
+        self.quantities = Quantities(
+            ports={k: JOINT_QUANTITIES[k] for k in ("tau", "q", "qd")},
+            parameters=ARM_PARAMETER_QUANTITIES,
+            state=(StatePart("q", 2, JOINT_QUANTITIES["q"]), StatePart("qd", 2, JOINT_QUANTITIES["qd"])),
+        )
 
     @staticmethod
     def _derivative_cb(t: Any, x: Any, u: Any, p: Any) -> Any:
@@ -119,6 +140,18 @@ class InverseDynamicsController(LeafBlock):
             self.declare_parameter("KI", ki if ki is not None else PID_KI)
             self.declare_continuous_state([0.0, 0.0], lambda t, x, u, p: u[2] - u[0])
         self.declare_output("tau", self._torque(pid), width=2)
+        joint = JOINT_QUANTITIES
+        self.quantities = Quantities(
+            ports={"q": joint["q"], "qd": joint["qd"], "tau": joint["tau"],
+                   "q_ref": Quantity("rad", description="reference joint angles"),
+                   "qd_ref": Quantity("rad/s", description="reference joint velocities"),
+                   "qdd_ref": Quantity("rad/s2", description="reference joint accelerations")},
+            parameters={**ARM_PARAMETER_QUANTITIES, "KP": Quantity("1/s2", description="position gain"),
+                        "KV": Quantity("1/s", description="velocity gain"),
+                        "KI": Quantity("1/s3", description="integral gain")},
+            state=(StatePart("z", 2, Quantity("rad.s", description="integral of the joint angle error")),)
+            if pid else (),
+        )
 
     @staticmethod
     def _torque(pid: bool) -> Any:

@@ -104,15 +104,16 @@ def test_arm_fmu_matches_native_arm_under_the_same_torque(exported_fmus: dict[st
 def test_arm_parameters_are_tunable_with_units(exported_fmus: dict[str, Path]) -> None:
     md = read_model_description(str(exported_fmus["arm_cs_fmi3"]))
     params = {v.name: v for v in md.modelVariables if v.causality == "parameter"}
-    assert set(params) == {"J[1]", "J[2]", "d[1]", "d[2]", "m[1]", "m[2]", "lc[1]", "lc[2]", "l[1]", "l[2]", "g0"}
+    assert set(params) == {"J", "d", "m", "lc", "l", "g0"}  # FMI 3 arrays
     assert all(v.variability == "tunable" for v in params.values())
-    assert params["J[1]"].unit == "kg.m2" and params["g0"].unit == "m/s2"
+    assert params["J"].shape == (2,) and params["g0"].shape == ()
+    assert params["J"].unit == "kg.m2" and params["g0"].unit == "m/s2"
     # no gravity: the arm at rest stays at rest; with gravity it falls
     rest = fmpy.simulate_fmu(str(exported_fmus["arm_cs_fmi3"]), stop_time=0.5, output_interval=0.1,
                              start_values={"g0": 0.0})
     fall = fmpy.simulate_fmu(str(exported_fmus["arm_cs_fmi3"]), stop_time=0.5, output_interval=0.1)
-    assert np.allclose(rest["q[1]"], 0.1, atol=1e-12)
-    assert abs(fall["q[1]"][-1] - 0.1) > 1e-2
+    assert np.allclose(rest["q"][:, 0], 0.1, atol=1e-12)
+    assert abs(fall["q"][-1, 0] - 0.1) > 1e-2
 
 
 def test_model_structure_lists_real_dependencies(exported_fmus: dict[str, Path]) -> None:
@@ -122,8 +123,11 @@ def test_model_structure_lists_real_dependencies(exported_fmus: dict[str, Path])
     assert deps["e[1]"] == [] and deps["p[1]"] == []  # held: no direct feedthrough
     arm = read_model_description(str(exported_fmus["arm_me_fmi2"]))
     der = {u.variable.name: sorted(d.name for d in (u.dependencies or [])) for u in arm.derivatives}
-    assert der["der(arm.x[1])"] == ["arm.x[3]"]  # q1' = qd1 only
-    assert "tau[1]" in der["der(arm.x[3])"]
+    assert der["der(arm.q[1])"] == ["arm.qd[1]"]  # q1' = qd1 only
+    assert "tau[1]" in der["der(arm.qd[1])"]
+    arm3 = read_model_description(str(exported_fmus["arm_me_fmi3"]))  # arrays: whole-array dependencies
+    der3 = {u.variable.name: sorted(d.name for d in (u.dependencies or [])) for u in arm3.derivatives}
+    assert der3 == {"der(arm.q)": ["arm.qd"], "der(arm.qd)": ["arm.q", "arm.qd", "tau"]}
 
 
 def _master(
@@ -139,7 +143,10 @@ def _master(
     for path in (arm_path, ctl_path):
         md = read_model_description(str(path))
         fmu = instantiate_fmu(extract(str(path)), md, fmi_type="CoSimulation")
-        fmus.append((fmu, {v.name: v.valueReference for v in md.modelVariables}, md.fmiVersion.startswith("3")))
+        v3 = md.fmiVersion.startswith("3")
+        # element name -> value reference (FMI 3 arrays: by the array's name)
+        table = {v.name: v.valueReference for v in md.modelVariables}
+        fmus.append((fmu, table, v3))
     (arm, avr, v3), (ctl, cvr, _) = fmus
     hold = CASE.hold_sequence(CASE.fir_control_points)
     T = CASE.knot_span_s
@@ -151,24 +158,29 @@ def _master(
             fmu.setupExperiment(startTime=0.0)
             fmu.enterInitializationMode()
     set_real = (lambda f: f.setFloat64) if v3 else (lambda f: f.setReal)
-    set_real(arm)([avr[f"arm.x[{i}]"] for i in range(1, 5)], x0)
+    if v3:
+        set_real(arm)([avr["arm.q"], avr["arm.qd"]], x0)
+    else:
+        set_real(arm)([avr[n] for n in ("arm.q[1]", "arm.q[2]", "arm.qd[1]", "arm.qd[2]")], x0)
     for fmu in (arm, ctl):
         fmu.exitInitializationMode()
-    names = ["q[1]", "q[2]", "qd[1]", "qd[2]"]
+    names = ["q", "qd"] if v3 else ["q[1]", "q[2]", "qd[1]", "qd[2]"]
+    tau_names = ["tau"] if v3 else ["tau[1]", "tau[2]"]
 
     def vrs(table: dict[str, int], keys: list[str]) -> ctypes.Array:
         return (ctypes.c_uint32 * len(keys))(*[table[k] for k in keys])
 
     a_out, c_in = vrs(avr, names), vrs(cvr, names)
-    a_tau, c_tau = vrs(avr, ["tau[1]", "tau[2]"]), vrs(cvr, ["tau[1]", "tau[2]"])
+    a_tau, c_tau = vrs(avr, tau_names), vrs(cvr, tau_names)
+    nq, nt = len(names), len(tau_names)
     y, dy = (ctypes.c_double * 4)(), (ctypes.c_double * 4)()
     tau, dtau = (ctypes.c_double * 2)(), (ctypes.c_double * 2)()
     one4, one2 = (ctypes.c_int32 * 4)(1, 1, 1, 1), (ctypes.c_int32 * 2)(1, 1)
     if v3:
-        get_a = lambda: arm.fmi3GetFloat64(arm.component, a_out, 4, y, 4)  # noqa: E731
-        put_c = lambda: ctl.fmi3SetFloat64(ctl.component, c_in, 4, y, 4)  # noqa: E731
-        get_c = lambda: ctl.fmi3GetFloat64(ctl.component, c_tau, 2, tau, 2)  # noqa: E731
-        put_a = lambda: arm.fmi3SetFloat64(arm.component, a_tau, 2, tau, 2)  # noqa: E731
+        get_a = lambda: arm.fmi3GetFloat64(arm.component, a_out, nq, y, 4)  # noqa: E731
+        put_c = lambda: ctl.fmi3SetFloat64(ctl.component, c_in, nq, y, 4)  # noqa: E731
+        get_c = lambda: ctl.fmi3GetFloat64(ctl.component, c_tau, nt, tau, 2)  # noqa: E731
+        put_a = lambda: arm.fmi3SetFloat64(arm.component, a_tau, nt, tau, 2)  # noqa: E731
         step_both = lambda t: (ctl.doStep(t, step), arm.doStep(t, step))  # noqa: E731
     else:
         get_a = lambda: arm.fmi2GetReal(arm.component, a_out, 4, y)  # noqa: E731
@@ -262,9 +274,8 @@ def test_closed_loop_fmu_gives_the_paper_via_point_errors(
     """The whole loop in one FMU, stepped once per knot span (doStep lands on the ticks)."""
     path = exported_fmus["closed_loop_cs_fmi3"]
     T = CASE.knot_span_s
-    res = fmpy.simulate_fmu(str(path), stop_time=CASE.cycles * CASE.period_s, output_interval=T,
-                            output=["q[1]", "q[2]"])
-    q = np.column_stack([res["q[1]"], res["q[2]"]])
+    res = fmpy.simulate_fmu(str(path), stop_time=CASE.cycles * CASE.period_s, output_interval=T, output=["q"])
+    q = np.asarray(res["q"])  # an FMI 3 array of 2
     N = CASE.n_points
     errors = np.array([np.max(np.abs(CASE.via_points.T - q[c * N:(c + 1) * N])) for c in range(CASE.cycles)])
     assert np.max(np.abs(errors - native_rc_errors)) < 1e-8
@@ -313,14 +324,18 @@ def test_source_fmu_rebuilds_with_fmpy_from_its_own_build_description(
 
 
 @pytest.mark.parametrize("name", ["arm_me_fmi2", "rc_controller_cs_fmi2"])
-def test_fmi2_model_description_lists_every_source_file(exported_fmus: dict[str, Path], name: str) -> None:
+def test_fmi2_model_description_lists_the_one_translation_unit(exported_fmus: dict[str, Path], name: str) -> None:
     import zipfile
 
     md = read_model_description(str(exported_fmus[name]))
     listed = {f for config in md.buildConfigurations for fs in config.sourceFileSets for f in fs.sourceFiles}
     with zipfile.ZipFile(exported_fmus[name]) as archive:
         shipped = {n.split("/", 1)[1] for n in archive.namelist() if n.startswith("sources/") and n.endswith(".c")}
-    assert listed == shipped == {"brc_engine.c", "brc_solver.c", "fmi2_functions.c", "model.c", "model_equations.c"}
+        unity = archive.read("sources/fmu.c").decode()
+    assert listed == {"fmu.c"}
+    assert shipped == {"fmu.c", "brc_solver.c", "brc_engine.c", "brc_access.c", "fmi2_functions.c", "model.c",
+                       "model_equations.c"}
+    assert all(f'#include "{name}"' in unity for name in shipped - {"fmu.c"})
 
 
 def test_a_non_finite_derivative_ends_the_step_with_a_named_error(exported_fmus: dict[str, Path]) -> None:
@@ -329,9 +344,9 @@ def test_a_non_finite_derivative_ends_the_step_with_a_named_error(exported_fmus:
     def logger(*args: object) -> None:
         messages.append(" ".join(a.decode() if isinstance(a, bytes) else str(a) for a in args))
 
-    with pytest.raises(Exception, match="fmi2DoStep"):
+    with pytest.raises(Exception, match="fmi2DoStep"):  # g0 has no bounds: NaN is accepted, then fails
         fmpy.simulate_fmu(str(exported_fmus["arm_cs_fmi2"]), stop_time=0.1, output_interval=0.01,
-                          start_values={"m[1]": float("nan")}, logger=logger)
+                          start_values={"g0": float("nan")}, logger=logger)
     assert any("fmi2DoStep: the state derivative became NaN or infinite (t = 0 s)" in m for m in messages), messages
 
 
@@ -387,12 +402,12 @@ def test_model_exchange_state_round_trip(exported_fmus: dict[str, Path]) -> None
     fmu.setTime(0.25)
     x = (ctypes.c_double * 4)(0.3, -0.1, 1.0, 2.0)
     fmu.setContinuousStates(x, 4)
-    before = fmu.getReal([vr["qd[1]"], vr["der(arm.x[3])"]])
+    before = fmu.getReal([vr["qd[1]"], vr["der(arm.qd[1])"]])
     blob = fmu.serializeFMUstate(fmu.getFMUstate())
     fmu.setTime(1.0)
     fmu.setContinuousStates((ctypes.c_double * 4)(0.0, 0.0, 0.0, 0.0), 4)
     assert fmu.getReal([vr["qd[1]"]]) == [0.0]
     fmu.setFMUstate(fmu.deSerializeFMUstate(blob))
-    assert fmu.getReal([vr["qd[1]"], vr["der(arm.x[3])"]]) == before == [1.0, before[1]]
+    assert fmu.getReal([vr["qd[1]"], vr["der(arm.qd[1])"]]) == before == [1.0, before[1]]
     fmu.terminate()
     fmu.freeInstance()

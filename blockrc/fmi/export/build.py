@@ -3,8 +3,10 @@
 Layout of every FMU::
 
     modelDescription.xml
-    sources/         shared C (brc_*.c, fmiN_functions.c, brc_*.h), generated C
-                     (model.c, model_equations.c); FMI 3: buildDescription.xml
+    sources/         fmu.c: the one translation unit, which includes the shared C
+                     (brc_solver.c, brc_engine.c, brc_access.c, fmiN_functions.c,
+                     brc_*.h) and the generated C (model_equations.c, model.c);
+                     FMI 3: buildDescription.xml
     binaries/linux64/<id>.so        (FMI 2)
     binaries/x86_64-linux/<id>.so   (FMI 3)
 
@@ -15,22 +17,28 @@ own; the source FMU does not ship them).
 
 from __future__ import annotations
 
-import hashlib
-import os
 import shutil
 import subprocess
-import threading
 import zipfile
 from importlib import resources
 from pathlib import Path
 
 from ...errors import FmuError
-from .model_description import SHARED_SOURCES, sources
 
+#: Shared C sources, in the order ``fmu.c`` includes them (the FMI functions last).
+SHARED_SOURCES = ("brc_solver.c", "brc_engine.c", "brc_access.c")
 #: Shared C headers copied into ``sources/``.
-SHARED_HEADERS = ("brc_model.h", "brc_engine.h", "brc_solver.h")
+SHARED_HEADERS = ("brc_model.h", "brc_engine.h", "brc_solver.h", "brc_access.h")
+#: Generated C, included after the shared engine and before the FMI functions.
+GENERATED_SOURCES = ("model_equations.c", "model.c")
+#: The one file to compile.
+UNITY_SOURCE = "fmu.c"
 
 PLATFORM_FOLDER = {2: "linux64", 3: "x86_64-linux"}
+
+#: gcc flags of the shipped binary (a shared library with only the FMI API visible).
+CFLAGS = ("-std=c99", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
+          "-Wno-unused-variable", "-Wno-unused-function")
 
 
 def shared_c_folder() -> Path:
@@ -49,7 +57,21 @@ def fmi_headers_folder() -> Path:
     return folder
 
 
-def write_tree(root: Path, fmi_version: int, identifier: str, description_xml: bytes, build_xml: bytes | None,
+def unity_source(fmi_version: int) -> str:
+    """The text of ``sources/fmu.c`` for one FMI version."""
+    includes = "\n".join(f'#include "{name}"' for name in
+                         (*SHARED_SOURCES, *GENERATED_SOURCES, f"fmi{fmi_version}_functions.c"))
+    return (
+        "/* fmu.c -- the one translation unit of this blockrc FMU: compile only this file.\n"
+        " * Everything but the FMI functions is static, so the binary exports nothing else\n"
+        f" * (FMI{fmi_version}_FUNCTION_PREFIX gives prefixed names for static linking). The\n"
+        " * included files are empty when compiled on their own. */\n"
+        "#define BRC_UNITY_BUILD 1\n"
+        f"{includes}\n"
+    )
+
+
+def write_tree(root: Path, fmi_version: int, description_xml: bytes, build_xml: bytes | None,
                generated: dict[str, str]) -> None:
     """Write the unzipped FMU (without binaries) into ``root``."""
     src = root / "sources"
@@ -60,19 +82,9 @@ def write_tree(root: Path, fmi_version: int, identifier: str, description_xml: b
         shutil.copyfile(shared / name, src / name)
     for name, text in generated.items():
         (src / name).write_text(text)
+    (src / UNITY_SOURCE).write_text(unity_source(fmi_version))
     if build_xml is not None:
         (src / "buildDescription.xml").write_bytes(build_xml)
-
-
-#: gcc flags of every compile (the binary is a shared library with only the FMI API visible).
-CFLAGS = ("-std=c99", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Wno-unused-parameter",
-          "-Wno-unused-variable", "-Wno-unused-function")
-
-
-def object_cache_folder() -> Path:
-    """Where compiled shared C objects are kept (``$XDG_CACHE_HOME/blockrc/fmi-export``)."""
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "blockrc" / "fmi-export"
 
 
 def _run_gcc(cmd: list[str]) -> None:
@@ -81,33 +93,8 @@ def _run_gcc(cmd: list[str]) -> None:
         raise FmuError("gcc failed to compile the FMU", found=proc.stderr.strip()[-2000:], hint=" ".join(cmd)[:500])
 
 
-def _shared_object(gcc: str, source: Path, includes: list[str]) -> Path:
-    """The object file of a shared C source, compiled once per content and flags.
-
-    The key hashes the source, the shared headers, the FMI headers, the flags and
-    the compiler's version; a stale object can therefore never be reused.
-    """
-    digest = hashlib.sha256()
-    for part in (source, *sorted((source.parent).glob("*.h")), *sorted(fmi_headers_folder().glob("fmi*.h"))):
-        digest.update(part.name.encode() + b"\0" + part.read_bytes())
-    version = subprocess.run([gcc, "--version"], capture_output=True, text=True).stdout
-    digest.update(" ".join(CFLAGS).encode() + version.encode())
-    cache = object_cache_folder()
-    cache.mkdir(parents=True, exist_ok=True)
-    obj = cache / f"{source.stem}-{digest.hexdigest()[:20]}.o"
-    if not obj.is_file():
-        tmp = obj.with_suffix(f".{os.getpid()}.{threading.get_ident()}.tmp")
-        _run_gcc([gcc, *CFLAGS, *includes, "-c", str(source), "-o", str(tmp)])
-        tmp.replace(obj)
-    return obj
-
-
 def compile_binary(root: Path, fmi_version: int, identifier: str, gcc: str = "gcc") -> Path:
-    """Compile ``sources/`` into the platform binary with gcc; returns its path.
-
-    The shared C files are compiled once and cached (:func:`object_cache_folder`);
-    the generated ones every time.
-    """
+    """Compile ``sources/fmu.c`` into the platform binary with gcc; returns its path."""
     if shutil.which(gcc) is None:
         raise FmuError("gcc is needed to build the FMU binary", found=f"no {gcc!r} on PATH",
                        hint="apt-get install gcc")
@@ -115,11 +102,8 @@ def compile_binary(root: Path, fmi_version: int, identifier: str, gcc: str = "gc
     out_dir.mkdir(parents=True, exist_ok=True)
     binary = out_dir / f"{identifier}.so"
     src = root / "sources"
-    includes = [f"-I{src}", f"-I{fmi_headers_folder()}"]
-    shared = {*SHARED_SOURCES, f"fmi{fmi_version}_functions.c"}
-    objects = [str(_shared_object(gcc, src / name, includes)) for name in sources(fmi_version) if name in shared]
-    generated = [str(src / name) for name in sources(fmi_version) if name not in shared]
-    _run_gcc([gcc, *CFLAGS, "-shared", *includes, *generated, *objects, "-o", str(binary), "-lm"])
+    _run_gcc([gcc, *CFLAGS, "-shared", f"-I{src}", f"-I{fmi_headers_folder()}", str(src / UNITY_SOURCE),
+              "-o", str(binary), "-lm"])
     return binary
 
 

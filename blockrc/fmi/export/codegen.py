@@ -3,11 +3,16 @@
 Two files per export, on top of the shared C in ``blockrc/fmi/export/c/``:
 
 * ``model_equations.c`` -- :class:`casadi.CodeGenerator` output for the fused
-  functions of the diagram (``signals``, ``ode``, one ``event`` per set of rates
-  that hit together, optionally ``signal_rates``), all with dense outputs;
+  functions of the diagram (``signals``, ``ode``, ``directional``, ``adjoint``,
+  one ``event`` per set of rates that hit together, optionally
+  ``signal_rates``), all with dense outputs and all ``static``
+  (``CASADI_SYMBOL_EXPORT``);
 * ``model.c`` -- the ``brc_model`` object of ``c/brc_model.h``: sizes, start
   values, the tick clock, the delayed reads with their initial history, the
   solver defaults and the variable table.
+
+Both are wrapped in ``#ifdef BRC_UNITY_BUILD``: they are compiled through
+``fmu.c`` only.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from ...framework.flat import FlatSystem
 from ...framework.layout import Layout
 from ...simulation.evaluation import FusedSystem, NumericSystem
 from ...simulation.history import HistoryTrack, fit_matrix, unit_nodes
+from .continuous import ARGUMENT_NAMES, ContinuousPart, continuous_part
 from .variables import KIND_CODES, FmuVariables
 
 #: Largest number of sample instants enumerated to find the rate combinations.
@@ -138,19 +144,50 @@ def _dense(fn: ca.Function, name: str) -> ca.Function:
     return ca.Function(name, ins, outs, fn.name_in(), fn.name_out())
 
 
-def _signal_rates(fused: FusedSystem, name: str) -> ca.Function:
-    """d/dt of every signal: dy/dt = dy/dt|explicit + dy/dxc xdot + dy/dext ext_rate."""
-    t, xc, held, hist, p, ext = fused.signals_fn.sx_in()
-    rate = ca.SX.sym("ext_rate", ext.numel())
-    y = fused.signals_fn(t, xc, held, hist, p, ext)
-    xdot = fused.ode_fn(t, xc, held, hist, p, ext)
-    dy = ca.jtimes(y, t, ca.SX.ones(1, 1))
-    if xc.numel():
-        dy += ca.jtimes(y, xc, xdot)
-    if ext.numel():
-        dy += ca.jtimes(y, ext, rate)
-    return ca.Function(name, [t, xc, held, hist, p, ext, rate], [ca.densify(dy)],
-                       ["t", "xc", "held", "hist", "p", "ext", "ext_rate"], ["signal_rates"])
+def _function(name: str, part: ContinuousPart, extra: list[tuple[str, Any]], outs: list[tuple[str, Any]]) -> ca.Function:
+    """A dense CasADi function of ``(t, xc, xd, held, hist, p, ext, *extra)``."""
+    return ca.Function(name, part.arguments + [sym for _, sym in extra], [ca.densify(e) for _, e in outs],
+                       [*ARGUMENT_NAMES, *[n for n, _ in extra]], [n for n, _ in outs])
+
+
+def _product(y: Any, x: Any, v: Any, transpose: bool = False) -> Any:
+    """``J v`` (or ``J^T v``) of ``y`` with respect to ``x``, zero when either is empty."""
+    rows = x.numel() if transpose else y.numel()
+    if not (x.numel() and y.numel()):
+        return ca.SX.zeros(rows, 1)
+    return ca.jtimes(y, x, v, transpose)
+
+
+def continuous_functions(part: ContinuousPart, prefix: str, with_signal_rates: bool) -> dict[str, ca.Function]:
+    """``signals``, ``ode``, ``directional``, ``adjoint`` (and ``signal_rates``) of the continuous part.
+
+    ``directional(..., dxc, dext) -> (dsignals, dxdot)`` is the Jacobian of
+    (signals, xdot) with respect to (xc, ext) times the seed (forward mode);
+    ``adjoint(..., bsignals, bxdot) -> (bxc, bext)`` its transpose times the seed
+    (reverse mode).
+    """
+    y = ca.vertcat(part.signals, part.xdot)
+    known = ca.vertcat(part.xc, part.ext)
+    dxc, dext = ca.SX.sym("dxc", part.xc.numel()), ca.SX.sym("dext", part.ext.numel())
+    bsig, bxdot = ca.SX.sym("bsignals", part.signals.numel()), ca.SX.sym("bxdot", part.xdot.numel())
+    dy = _product(y, known, ca.vertcat(dxc, dext))
+    bk = _product(y, known, ca.vertcat(bsig, bxdot), transpose=True)
+    n_sig, n_xc = part.signals.numel(), part.xc.numel()
+    fns = {
+        "signals": _function(f"{prefix}_signals", part, [], [("signals", part.signals)]),
+        "ode": _function(f"{prefix}_ode", part, [], [("xdot", part.xdot)]),
+        "directional": _function(f"{prefix}_directional", part, [("dxc", dxc), ("dext", dext)],
+                                 [("dsignals", dy[:n_sig]), ("dxdot", dy[n_sig:])]),
+        "adjoint": _function(f"{prefix}_adjoint", part, [("bsignals", bsig), ("bxdot", bxdot)],
+                             [("bxc", bk[:n_xc]), ("bext", bk[n_xc:])]),
+    }
+    if with_signal_rates:  # dy/dt = dy/dt|explicit + dy/dxc xdot + dy/dext ext_rate
+        rate = ca.SX.sym("ext_rate", part.ext.numel())
+        dsig = ca.jtimes(part.signals, part.t, ca.SX.ones(1, 1)) if part.signals.numel() else ca.SX.zeros(0, 1)
+        dsig += _product(part.signals, part.xc, part.xdot) + _product(part.signals, part.ext, rate)
+        fns["signal_rates"] = _function(f"{prefix}_signal_rates", part, [("ext_rate", rate)],
+                                        [("signal_rates", dsig)])
+    return fns
 
 
 @dataclass
@@ -164,6 +201,11 @@ class GeneratedModel:
     eager_events: bool
 
 
+def _unity_only(text: str, name: str, what: str) -> str:
+    return (f"/* {name} -- {what}\n * Compiled only as part of fmu.c (on its own this file is empty). */\n"
+            f"#ifdef BRC_UNITY_BUILD\n{text.rstrip()}\n#endif /* BRC_UNITY_BUILD */\n")
+
+
 def generate(
     identifier: str,
     token: str,
@@ -175,8 +217,9 @@ def generate(
     solver: SolverSettings,
     max_interval: float,
     with_signal_rates: bool,
+    interfaces: tuple[str, ...],
 ) -> GeneratedModel:
-    """Generate ``model_equations.c`` and ``model.c`` for one export."""
+    """Generate ``model_equations.c`` and ``model.c`` for one export (``interfaces``: "me", "cs")."""
     if layout.nodes > MAX_NODES:
         raise FmuError("too many Chebyshev nodes for the C run-time", expected=f"nodes <= {MAX_NODES}",
                        found=layout.nodes)
@@ -186,20 +229,22 @@ def generate(
                            expected=f"width * nodes <= {MAX_DELAYED_VALUES}", found=slot.width * layout.nodes)
     prefix = f"brc_{identifier}"
     rate_sets = rate_combinations(flat)
-    fns = {"signals": _dense(fused.signals_fn, f"{prefix}_signals"), "ode": _dense(fused.ode_fn, f"{prefix}_ode")}
+    fns = continuous_functions(continuous_part(fused), prefix, with_signal_rates)
     for k, rates in enumerate(rate_sets):
         fns[f"event{k}"] = _dense(fused.event_fn(rates), f"{prefix}_event{k}")
-    if with_signal_rates:
-        fns["signal_rates"] = _signal_rates(fused, f"{prefix}_signal_rates")
     cg = ca.CodeGenerator("model_equations.c", {"with_header": False, "casadi_int": "long long int",
                                                 "casadi_real": "double", "prefix": f"{prefix}_"})
     for fn in fns.values():
         cg.add(fn)
-    equations = cg.dump()
+    equations = _unity_only(
+        "#define CASADI_SYMBOL_EXPORT static\n"
+        "#if defined(__GNUC__)\n#pragma GCC diagnostic ignored \"-Wunused-function\"\n#endif\n" + cg.dump(),
+        "model_equations.c", f"CasADi's C code of the equations of {identifier}, all static.")
     history = initial_history(layout, max_interval)
+    eager = not events_read_inputs(fns, rate_sets)
     model_c = _model_c(identifier, token, flat, layout, fns, rate_sets, variables, values, solver, max_interval,
-                       history)
-    return GeneratedModel(equations, model_c, rate_sets, len(layout.delays), not events_read_inputs(fns, rate_sets))
+                       history, eager, interfaces)
+    return GeneratedModel(equations, model_c, rate_sets, len(layout.delays), eager)
 
 
 # ---------------------------------------------------------------- model.c
@@ -216,27 +261,30 @@ def _array(ctype: str, name: str, values: Any) -> str:
     return f"static const {ctype} {name}[] = {{{body}}};\n"
 
 
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _bound(x: Optional[float], default: str) -> str:
+    return default if x is None or not np.isfinite(x) else _num(x)
+
+
+def _fn(fn: ca.Function) -> str:
+    return f"{{{fn.name()}, {fn.name()}_work}}"
+
+
 def _model_c(
     identifier: str, token: str, flat: FlatSystem, layout: Layout, fns: dict[str, ca.Function],
     rate_sets: list[frozenset[int]], variables: FmuVariables, values: StartValues, solver: SolverSettings,
-    max_interval: float, history: list[list[np.ndarray]],
+    max_interval: float, history: list[list[np.ndarray]], eager: bool, interfaces: tuple[str, ...],
 ) -> str:
-    lines = [
-        f"/* model.c -- generated by blockrc for {identifier}: the tables of brc_model.h. */",
-        '#include "brc_model.h"',
-        "",
-    ]
-    for fn in fns.values():
-        n = fn.name()
-        lines.append(f"extern int {n}(const double **arg, double **res, long long *iw, double *w, int mem);")
-        lines.append(f"extern int {n}_work(long long *sz_arg, long long *sz_res, long long *sz_iw, long long *sz_w);")
-    lines.append("")
-    out = "\n".join(lines) + "\n"
+    out = '#include <float.h>\n#include "brc_model.h"\n\n'
     out += _array("double", "xc0", values.xc)
     out += _array("double", "xd0", values.xd)
     out += _array("double", "held0", values.held)
     out += _array("double", "p0", values.p)
     out += _array("double", "ext0", np.zeros(layout.n_external))
+    out += _array("double", "xc_nominal", variables.state_nominals(layout.nx))
     clock = flat.clock
     periods = [int(r.period / clock.tick) for r in flat.rates]
     offsets = [int(r.offset / clock.tick) for r in flat.rates]
@@ -244,8 +292,8 @@ def _model_c(
     out += _array("long long", "offset_ticks", offsets)
     masks = [sum(1 << r for r in s) for s in rate_sets]
     out += f"static const unsigned long long event_masks[] = {{{', '.join(f'{m}ULL' for m in masks) or '0'}}};\n"
-    ev = [fns[f"event{k}"].name() for k in range(len(rate_sets))]
-    out += "static const BrcFunction events[] = {" + (", ".join(f"{{{n}, {n}_work}}" for n in ev) or "{0, 0}") + "};\n"
+    ev = [_fn(fns[f"event{k}"]) for k in range(len(rate_sets))]
+    out += "static const BrcFunction events[] = {" + (", ".join(ev) or "{0, 0}") + "};\n"
     delay_rows = []
     for d, (slot, pieces) in enumerate(zip(layout.delays, history)):
         sid = flat.leaves[slot.leaf].input_signals[slot.spec.port_index]
@@ -258,37 +306,49 @@ def _model_c(
     k = layout.nodes
     out += _array("double", "unit_nodes", unit_nodes(k))
     out += _array("double", "fit", fit_matrix(k).reshape(-1))
-    var_rows = ", ".join(f"{{{KIND_CODES[v.kind]}, {v.index}}}" for v in variables.variables)
-    out += f"static const BrcVariable vars[] = {{{var_rows}}};\n"
+    positions, rows, offset = [], [], 0
+    for v in variables.variables:
+        positions += list(v.indices)
+        q = v.quantity
+        rows.append(f"    {{{_c_string(v.name)}, {KIND_CODES[v.kind]}, {v.size}, var_index + {offset}, "
+                    f"{_bound(q.min, '-DBL_MAX')}, {_bound(q.max, 'DBL_MAX')}}}")
+        offset += v.size
+    out += _array("int", "var_index", positions)
+    out += "static const BrcVariable vars[] = {\n" + ",\n".join(rows) + "\n};\n"
     rates_fn = fns.get("signal_rates")
     if rates_fn is not None:
-        out += f"static const BrcFunction signal_rates = {{{rates_fn.name()}, {rates_fn.name()}_work}};\n"
+        out += f"static const BrcFunction signal_rates = {_fn(rates_fn)};\n"
     tick = clock.tick
     if tick.numerator * max([1] + periods + offsets) > 2**53:
         raise FmuError("the tick clock does not fit in doubles", found=str(tick))
     method = {"dopri5": 0, "rk4": 1}[solver.method]
+    kinds = " | ".join({"me": "BRC_MODEL_EXCHANGE", "cs": "BRC_CO_SIMULATION"}[i] for i in interfaces)
     out += f"""
-const BrcModel brc_model = {{
+static const BrcModel brc_model = {{
     .identifier = "{identifier}",
     .token = "{token}",
+    .interfaces = {kinds},
     .n_xc = {layout.nx}, .n_xd = {layout.n_xd}, .n_held = {layout.n_held}, .n_hist = {layout.n_history},
     .n_p = {layout.n_params}, .n_ext = {layout.n_external}, .n_sig = {layout.n_signals},
-    .xc0 = xc0, .xd0 = xd0, .held0 = held0, .p0 = p0, .ext0 = ext0,
-    .signals = {{{fns['signals'].name()}, {fns['signals'].name()}_work}},
-    .ode = {{{fns['ode'].name()}, {fns['ode'].name()}_work}},
+    .xc0 = xc0, .xd0 = xd0, .held0 = held0, .p0 = p0, .ext0 = ext0, .xc_nominal = xc_nominal,
+    .signals = {_fn(fns['signals'])},
+    .ode = {_fn(fns['ode'])},
     .signal_rates = {'&signal_rates' if rates_fn is not None else '0'},
+    .directional = {_fn(fns['directional'])},
+    .adjoint = {_fn(fns['adjoint'])},
+    .n_indicators = 0, .indicators = 0,
     .n_rates = {len(flat.rates)}, .tick_num = {tick.numerator}LL, .tick_den = {tick.denominator}LL,
     .period_ticks = period_ticks, .offset_ticks = offset_ticks,
     .n_events = {len(rate_sets)}, .event_masks = event_masks, .events = events,
     .n_delays = {len(layout.delays)}, .delays = delays,
     .nodes = {k}, .unit_nodes = unit_nodes, .fit_matrix = fit, .max_interval = {_num(max_interval)},
-    .eager_events = {0 if events_read_inputs(fns, rate_sets) else 1},
+    .eager_events = {1 if eager else 0},
     .solver = {method}, .rtol = {_num(solver.rtol)}, .atol = {_num(solver.atol)},
     .fixed_step = {_num(solver.fixed_step_s)},
     .n_vars = {len(variables.variables)}, .vars = vars,
 }};
 """
-    return out
+    return _unity_only(out, "model.c", f"generated by blockrc for {identifier}: the tables of brc_model.h.")
 
 
 def events_read_inputs(fns: dict[str, ca.Function], rate_sets: list[frozenset[int]]) -> bool:
@@ -306,38 +366,34 @@ def events_read_inputs(fns: dict[str, ca.Function], rate_sets: list[frozenset[in
     return False
 
 
-def dependencies(
-    fused: FusedSystem, layout: Layout, variables: FmuVariables, with_states: bool
-) -> dict[int, list[int]]:
+def dependencies(fused: FusedSystem, layout: Layout, variables: FmuVariables, with_states: bool) -> dict[int, list[int]]:
     """Value references each output / derivative depends on (from CasADi sparsity).
 
     Outputs depend on inputs (and, in model exchange, on states); derivatives on
     states and inputs. Parameters and the discrete part are not listed (FMI
-    dependencies are on inputs and states at run time).
+    dependencies are on inputs and states at run time). An array depends on a
+    variable if any of its elements depends on any element of that variable.
     """
-    t, xc, held, hist, p, ext = fused.signals_fn.sx_in()
-    sig = fused.signals_fn(t, xc, held, hist, p, ext)
-    xdot = fused.ode_fn(t, xc, held, hist, p, ext)
-    inputs = variables.of_kind("input")
-    states = variables.of_kind("state") if with_states else []
-    known = ca.vertcat(ext, xc)
+    part = continuous_part(fused)
+    known = ca.vertcat(part.ext, part.xc)
 
     def sparsity(expr: Any) -> Any:
         return ca.jacobian_sparsity(expr, known) if known.numel() and expr.numel() else None
 
-    js, jd = sparsity(sig), sparsity(xdot)
-    columns = {v.value_reference: v.index for v in inputs}
-    columns.update({v.value_reference: layout.n_external + v.index for v in states})
+    js, jd = sparsity(part.signals), sparsity(part.xdot)
+    columns = {v.value_reference: list(v.indices) for v in variables.of_kind("input")}
+    if with_states:
+        columns.update({v.value_reference: [layout.n_external + i for i in v.indices]
+                        for v in variables.of_kind("state")})
     out: dict[int, list[int]] = {}
     for v in variables.variables:
-        pattern: Optional[Any] = js if v.kind == "output" else jd if v.kind == "derivative" else None
         if v.kind not in ("output", "derivative"):
             continue
+        pattern = js if v.kind == "output" else jd
         deps = []
         if pattern is not None:
-            row = v.index
-            for vr, col in columns.items():
-                if pattern.has_nz(row, col):
+            for vr, cols in columns.items():
+                if any(pattern.has_nz(row, col) for row in v.indices for col in cols):
                     deps.append(vr)
         out[v.value_reference] = sorted(deps)
     return out

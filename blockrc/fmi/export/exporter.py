@@ -1,4 +1,4 @@
-"""``export_fmu``: a built diagram to an FMU (FMI 2.0 / 3.0, Model Exchange / Co-Simulation)."""
+"""``export_fmu``: a built diagram to an FMU (FMI 2.0 / 3.0, Model Exchange, Co-Simulation or both)."""
 
 from __future__ import annotations
 
@@ -8,15 +8,17 @@ import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Optional, Sequence, Union
+from typing import Any, Mapping, Optional, Sequence, Union
 
 from ...errors import FmuError, ParameterError
 from ...framework.diagram import Diagram
 from ...framework.layout import Layout
+from ...framework.quantities import Quantity, as_quantity
 from ...simulation.evaluation import FusedSystem
 from ...simulation.options import SimulationOptions
 from .build import compile_binary, write_tree, zip_tree
 from .codegen import SolverSettings, dependencies, generate, start_values
+from .continuous import continuous_part
 from .model_description import DescriptionInfo, build_description, model_description
 from .validation import ValidationSpec, validate_export
 from .variables import FmuVariables, build_variables
@@ -33,14 +35,16 @@ class ExportReport:
     identifier : str
         Model identifier (binary name, C prefix).
     fmi_version, fmi_type
-        As exported.
+        As exported (``fmi_type`` ``"me"``, ``"cs"`` or ``"both"``).
     rate_sets : int
         Number of generated event functions (sets of rates that hit together).
     delays : int
         Delayed reads carried by the C history.
     checks : dict
         Validation results (name -> measured value or message); empty when
-        ``validate=False``.
+        ``validate=False``. For ``"both"`` the keys are prefixed ``me_`` / ``cs_``.
+    warnings : tuple of str
+        What the export could not decide (e.g. units where declarations disagree).
     """
 
     path: Path
@@ -50,6 +54,16 @@ class ExportReport:
     rate_sets: int
     delays: int
     checks: dict[str, object] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def interfaces(self) -> tuple[str, ...]:
+        """``("me",)``, ``("cs",)`` or ``("me", "cs")``."""
+        return INTERFACES[self.fmi_type]
+
+
+#: The interfaces of each ``fmi_type``.
+INTERFACES = {"me": ("me",), "cs": ("cs",), "both": ("me", "cs")}
 
 
 def _identifier(name: str) -> str:
@@ -66,6 +80,7 @@ def export_fmu(
     model_name: Optional[str] = None,
     parameters: Sequence[str] = (),
     units: Optional[Mapping[str, str]] = None,
+    quantities: Optional[Mapping[str, Any]] = None,
     solver: Optional[SolverSettings] = None,
     options: Optional[SimulationOptions] = None,
     output_derivatives: bool = False,
@@ -91,15 +106,23 @@ def export_fmu(
         The ``.fmu`` to write.
     fmi_version : {2, 3}
         FMI version.
-    fmi_type : {"me", "cs"}
-        Model Exchange or Co-Simulation.
+    fmi_type : {"me", "cs", "both"}
+        Model Exchange, Co-Simulation, or one FMU with both interfaces.
     model_name : str, optional
         ``modelName`` and (sanitised) model identifier; default the file stem.
     parameters : sequence of str
         Block parameters to expose, as ``"leaf/path.name"`` relative to the top
         diagram (e.g. ``"arm.J"``). Everything else is compiled in.
     units : mapping, optional
-        Unit per port or parameter name (e.g. ``{"tau": "N.m", "J": "kg.m2"}``).
+        Unit per port, parameter or state name (e.g. ``{"tau": "N.m", "J": "kg.m2"}``);
+        blocks declare their own (``LeafBlock.quantities``) and units propagate
+        along the wires (:mod:`blockrc.fmi.export.units`), so this is only needed
+        where neither says.
+    quantities : mapping, optional
+        Per port, parameter or state name a
+        :class:`~blockrc.framework.quantities.Quantity` (or a mapping with
+        ``unit``, ``min``, ``max``, ``nominal``, ``description``): overrides what
+        the blocks declare. Values outside ``min`` / ``max`` are refused by the FMU.
     solver : SolverSettings, optional
         The co-simulation solver (default DOPRI5, rtol 1e-10, atol 1e-12).
     options : SimulationOptions, optional
@@ -130,8 +153,10 @@ def export_fmu(
     """
     if fmi_version not in (2, 3):
         raise ParameterError("unsupported FMI version", parameter="fmi_version", expected="2 or 3", found=fmi_version)
-    if fmi_type not in ("me", "cs"):
-        raise ParameterError("unknown FMU type", parameter="fmi_type", expected="'me' or 'cs'", found=repr(fmi_type))
+    if fmi_type not in INTERFACES:
+        raise ParameterError("unknown FMU type", parameter="fmi_type", expected="'me', 'cs' or 'both'",
+                             found=repr(fmi_type))
+    interfaces = INTERFACES[fmi_type]
     path = Path(path)
     if path.suffix != ".fmu":
         raise ParameterError("the output file must end in .fmu", parameter="path", found=str(path))
@@ -146,12 +171,12 @@ def export_fmu(
         raise FmuError("only symbolic blocks can be exported (their equations become C)", block=bad[0],
                        found=f"non-symbolic blocks: {bad[:5]}", hint="write the block's callbacks with CasADi")
     layout = Layout(flat, options.nodes)
-    if fmi_type == "me" and layout.delays:
+    if "me" in interfaces and layout.delays:
         slot = layout.delays[0]
         raise FmuError(
             "Model Exchange cannot carry delayed reads (the importer's solver owns the time steps)",
             block=flat.leaves[slot.leaf].path, found=f"{len(layout.delays)} delayed reads",
-            hint="export as Co-Simulation (fmi_type='cs')",
+            hint="export as Co-Simulation only (fmi_type='cs')",
         )
     name = model_name or path.stem
     identifier = _identifier(name)
@@ -160,20 +185,21 @@ def export_fmu(
         raise FmuError("this blockrc has no fused event functions (FusedSystem.event_fn)", block=diagram.name,
                        found=f"{len(flat.rates)} periodic rates", hint="update blockrc")
     values = start_values(flat, layout)
-    with_states = fmi_type == "me"
-    variables = build_variables(flat, layout, fmi_version, True, with_states, parameters, dict(units or {}), values.xc,
-                                values.p)
+    with_states = "me" in interfaces
+    variables = build_variables(flat, layout, fmi_version, True, with_states, parameters,
+                                _quantities(units, quantities), values.xc, values.p)
     delays = [slot.spec.delay_s for slot in layout.delays]
     max_interval = options.max_interval_s or min(delays + [1.0])
     token = _token(name, fmi_version, fmi_type, variables, fused.signals_fn.serialize() + fused.ode_fn.serialize())
     gen = generate(identifier, token, flat, layout, fused, variables, values, solver, max_interval,
-                   output_derivatives)
+                   output_derivatives, interfaces)
     deps = dependencies(fused, layout, variables, with_states)
-    info = DescriptionInfo(name, identifier, token, fmi_version, fmi_type, description or f"{diagram.name} (blockrc)",
-                           stop_time, step_size, solver.rtol, output_derivatives, layout.nx)
+    info = DescriptionInfo(name, identifier, token, fmi_version, interfaces,
+                           description or f"{diagram.name} (blockrc)", stop_time, step_size, solver.rtol,
+                           output_derivatives, layout.nx)
     with tempfile.TemporaryDirectory(prefix="blockrc_fmu_") as tmp:
         root = Path(tmp) / "fmu"
-        write_tree(root, fmi_version, identifier, model_description(info, variables, deps),
+        write_tree(root, fmi_version, model_description(info, variables, deps),
                    build_description(identifier) if fmi_version == 3 else None,
                    {"model.c": gen.model_c, "model_equations.c": gen.equations_c})
         compile_binary(root, fmi_version, identifier)
@@ -182,31 +208,42 @@ def export_fmu(
         checks: dict[str, object] = {}
         if validate:
             spec = validation if validation is not None else ValidationSpec(stop_time=stop_time, step_size=step_size)
-            checks = validate_export(candidate, diagram, fmi_version, fmi_type, spec, options,
-                                     held_outputs=_held_outputs(fused, layout), deferred_events=not gen.eager_events)
+            for kind in interfaces:
+                found = validate_export(candidate, diagram, fmi_version, kind, spec, options,
+                                        held_outputs=_held_outputs(fused, layout),
+                                        deferred_events=not gen.eager_events)
+                checks.update(found if len(interfaces) == 1 else {f"{kind}_{k}": v for k, v in found.items()})
         path.parent.mkdir(parents=True, exist_ok=True)
         shutil.move(str(candidate), str(path))
-    return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks)
+    return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks,
+                        tuple(variables.warnings))
+
+
+def _quantities(units: Optional[Mapping[str, str]], quantities: Optional[Mapping[str, Any]]) -> dict[str, Quantity]:
+    """``units=`` and ``quantities=`` as one mapping name -> Quantity (``quantities`` wins)."""
+    out = {name: Quantity(unit=unit) for name, unit in (units or {}).items()}
+    for name, value in (quantities or {}).items():
+        out[name] = out.get(name, Quantity()).merged(as_quantity(value, f"quantities[{name!r}]"))
+    return out
 
 
 def _held_outputs(fused: FusedSystem, layout: Layout) -> frozenset[str]:
     """Exported outputs that depend on held values of periodic blocks (they change at events)."""
     import casadi as ca
 
-    t, xc, held, hist, p, ext = fused.signals_fn.sx_in()
-    sig = fused.signals_fn(t, xc, held, hist, p, ext)
-    if not held.numel():
+    part = continuous_part(fused)
+    if not part.held.numel():
         return frozenset()
     out = set()
     for name, sid in layout.flat.outputs.items():
         sl = layout.signal[sid]
-        if sl.stop > sl.start and ca.jacobian_sparsity(sig[sl.start:sl.stop], held).nnz():
+        if sl.stop > sl.start and ca.jacobian_sparsity(part.signals[sl.start:sl.stop], part.held).nnz():
             out.add(name)
     return frozenset(out)
 
 
 def _token(name: str, fmi_version: int, fmi_type: str, variables: FmuVariables, equations: str) -> str:
     """A GUID-shaped instantiation token from the interface, start values and equations."""
-    interface = [(v.name, v.kind, v.index, v.start) for v in variables.variables]
+    interface = [(v.name, v.kind, v.indices, v.start, v.quantity) for v in variables.variables]
     digest = hashlib.sha1(repr((name, fmi_version, fmi_type, interface, equations)).encode()).hexdigest()
     return "{" + f"{digest[:8]}-{digest[8:12]}-{digest[12:16]}-{digest[16:20]}-{digest[20:32]}" + "}"

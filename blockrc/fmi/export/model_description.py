@@ -2,7 +2,7 @@
 
 Written from the same :class:`~blockrc.fmi.export.variables.FmuVariables` as the C
 variable table. Units are declared once in ``UnitDefinitions`` with their SI base
-units where blockrc knows them.
+units where blockrc knows the symbols (:func:`blockrc.fmi.export.units.base_exponents`).
 """
 
 from __future__ import annotations
@@ -13,27 +13,16 @@ from datetime import datetime, timezone
 from typing import Sequence
 
 from ... import __version__
-from .variables import FmuVariables
+from .build import UNITY_SOURCE
+from .units import base_exponents
+from .variables import FmuVariable, FmuVariables
 
-#: SI base-unit exponents of the units blockrc models use (FMI BaseUnit attributes).
-BASE_UNITS: dict[str, dict[str, int]] = {
-    "s": {"s": 1},
-    "rad": {"rad": 1},
-    "rad/s": {"rad": 1, "s": -1},
-    "rad/s2": {"rad": 1, "s": -2},
-    "N.m": {"kg": 1, "m": 2, "s": -2},
-    "kg.m2": {"kg": 1, "m": 2},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-    "kg": {"kg": 1},
-    "m": {"m": 1},
-    "m/s": {"m": 1, "s": -1},
-    "m/s2": {"m": 1, "s": -2},
-    "1": {},
+#: The log categories of every export (docs/fmi-export.md, "Logging").
+LOG_CATEGORIES = {
+    "logEvents": "each sample tick processed in event mode (with debug logging on)",
+    "logStatusWarning": "warnings: a skipped time event, a communication point off the FMU's time",
+    "logStatusError": "errors: refused values, failed evaluations, wrong calls",
 }
-
-#: The C files of every export, in compile order (shared, then generated).
-SHARED_SOURCES = ("brc_engine.c", "brc_solver.c")
-GENERATED_SOURCES = ("model.c", "model_equations.c")
 
 
 @dataclass(frozen=True)
@@ -44,18 +33,19 @@ class DescriptionInfo:
     identifier: str
     token: str
     fmi_version: int
-    fmi_type: str  # "me" or "cs"
+    interfaces: tuple[str, ...]  # ("me",), ("cs",) or ("me", "cs")
     description: str
     stop_time: float
     step_size: float
     tolerance: float
     output_derivatives: bool
     n_states: int
+    n_indicators: int = 0
 
 
 def sources(fmi_version: int) -> list[str]:
-    """The C files in ``sources/`` for one FMI version."""
-    return [*SHARED_SOURCES, f"fmi{fmi_version}_functions.c", *GENERATED_SOURCES]
+    """The C files to compile (``fmu.c`` includes the others)."""
+    return [UNITY_SOURCE]
 
 
 def _fmt(x: float) -> str:
@@ -69,9 +59,28 @@ def _units(parent: ET.Element, variables: FmuVariables) -> None:
     defs = ET.SubElement(parent, "UnitDefinitions")
     for name in names:
         unit = ET.SubElement(defs, "Unit", name=name)
-        base = BASE_UNITS.get(name)
+        base = base_exponents(name)
         if base is not None:
             ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in base.items()})
+
+
+def _log_categories(parent: ET.Element) -> None:
+    cats = ET.SubElement(parent, "LogCategories")
+    for name, text in LOG_CATEGORIES.items():
+        ET.SubElement(cats, "Category", name=name, description=text)
+
+
+def _quantity_attributes(v: FmuVariable) -> dict[str, str]:
+    q, out = v.quantity, {}
+    if q.unit:
+        out["unit"] = q.unit
+    if q.min is not None:
+        out["min"] = _fmt(q.min)
+    if q.max is not None:
+        out["max"] = _fmt(q.max)
+    if q.nominal is not None and q.nominal > 0:
+        out["nominal"] = _fmt(q.nominal)
+    return out
 
 
 def model_description(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[int]]) -> bytes:
@@ -98,21 +107,23 @@ def _experiment(root: ET.Element, info: DescriptionInfo) -> None:
 
 def _fmi2(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[int]]) -> bytes:
     root = _root(info, "guid")
-    if info.fmi_type == "me":
-        root.set("numberOfEventIndicators", "0")
-        kind = ET.SubElement(root, "ModelExchange", modelIdentifier=info.identifier,
-                             canGetAndSetFMUstate="true", canSerializeFMUstate="true",
-                             providesDirectionalDerivative="false")
+    common = {"modelIdentifier": info.identifier, "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
+              "providesDirectionalDerivative": "true"}
+    if "me" in info.interfaces:
+        root.set("numberOfEventIndicators", str(info.n_indicators))
+        kinds = [ET.SubElement(root, "ModelExchange", common)]
     else:
-        kind = ET.SubElement(root, "CoSimulation", modelIdentifier=info.identifier,
-                             canHandleVariableCommunicationStepSize="true", canInterpolateInputs="true",
-                             maxOutputDerivativeOrder="1" if info.output_derivatives else "0",
-                             canGetAndSetFMUstate="true", canSerializeFMUstate="true",
-                             providesDirectionalDerivative="false")
-    files = ET.SubElement(kind, "SourceFiles")
-    for name in sources(2):
-        ET.SubElement(files, "File", name=name)
+        kinds = []
+    if "cs" in info.interfaces:
+        kinds.append(ET.SubElement(root, "CoSimulation", {
+            **common, "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "true",
+            "maxOutputDerivativeOrder": "1" if info.output_derivatives else "0"}))
+    for kind in kinds:
+        files = ET.SubElement(kind, "SourceFiles")
+        for name in sources(2):
+            ET.SubElement(files, "File", name=name)
     _units(root, variables)
+    _log_categories(root)
     _experiment(root, info)
     mv = ET.SubElement(root, "ModelVariables")
     index = {}  # value reference -> 1-based ScalarVariable index
@@ -125,9 +136,8 @@ def _fmi2(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[i
         sv = ET.SubElement(mv, "ScalarVariable", attrs)
         real: dict[str, str] = {}
         if v.start is not None:
-            real["start"] = _fmt(v.start)
-        if v.unit:
-            real["unit"] = v.unit
+            real["start"] = _fmt(v.start[0])
+        real.update(_quantity_attributes(v))
         if v.state_of is not None:  # the 1-based index of the state (states precede derivatives)
             real["derivative"] = str(index[v.state_of])
         ET.SubElement(sv, "Real", real)
@@ -153,16 +163,17 @@ def _fmi2(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[i
 
 def _fmi3(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[int]]) -> bytes:
     root = _root(info, "instantiationToken")
-    if info.fmi_type == "me":
-        ET.SubElement(root, "ModelExchange", modelIdentifier=info.identifier,
-                      canGetAndSetFMUState="true", canSerializeFMUState="true")
-    else:
-        attrs = {"modelIdentifier": info.identifier, "canHandleVariableCommunicationStepSize": "true",
-                 "canGetAndSetFMUState": "true", "canSerializeFMUState": "true", "hasEventMode": "false"}
+    common = {"modelIdentifier": info.identifier, "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
+              "providesDirectionalDerivatives": "true", "providesAdjointDerivatives": "true"}
+    if "me" in info.interfaces:
+        ET.SubElement(root, "ModelExchange", common)
+    if "cs" in info.interfaces:
+        attrs = {**common, "canHandleVariableCommunicationStepSize": "true", "hasEventMode": "false"}
         if info.output_derivatives:
             attrs["maxOutputDerivativeOrder"] = "1"
         ET.SubElement(root, "CoSimulation", attrs)
     _units(root, variables)
+    _log_categories(root)
     _experiment(root, info)
     mv = ET.SubElement(root, "ModelVariables")
     for v in variables.variables:
@@ -171,12 +182,13 @@ def _fmi3(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[i
         if v.kind in ("parameter", "state"):
             attrs["initial"] = "exact"
         if v.start is not None:
-            attrs["start"] = _fmt(v.start)
-        if v.unit:
-            attrs["unit"] = v.unit
+            attrs["start"] = " ".join(_fmt(x) for x in v.start)
+        attrs.update(_quantity_attributes(v))
         if v.state_of is not None:
             attrs["derivative"] = str(v.state_of)
-        ET.SubElement(mv, "Float64", attrs)
+        el = ET.SubElement(mv, "Float64", attrs)
+        for n in v.shape:
+            ET.SubElement(el, "Dimension", start=str(n))
     ms = ET.SubElement(root, "ModelStructure")
     outputs = [v.value_reference for v in variables.of_kind("output")]
     derivs = [v.value_reference for v in variables.of_kind("derivative")]
@@ -191,7 +203,7 @@ def _fmi3(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[i
 
 
 def build_description(identifier: str) -> bytes:
-    """FMI 3 ``sources/buildDescription.xml``: every C file, C99, this folder included."""
+    """FMI 3 ``sources/buildDescription.xml``: ``fmu.c``, C99, this folder included."""
     root = ET.Element("fmiBuildDescription", fmiVersion="3.0")
     config = ET.SubElement(root, "BuildConfiguration", modelIdentifier=identifier)
     fileset = ET.SubElement(config, "SourceFileSet", language="C99")
@@ -204,3 +216,5 @@ def build_description(identifier: str) -> bytes:
 def _bytes(root: ET.Element) -> bytes:
     ET.indent(root, space="  ")
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8") + b"\n"
+
+

@@ -12,7 +12,7 @@
    solver's accuracy). Errors are relative to ``max(1, max |y|)``.
 4. Co-Simulation: the FMU state saved mid-run and restored reproduces the same
    step exactly (``fmiGetFMUState`` / ``fmiSetFMUState``), and a serialized copy
-   too.
+   too, also restored into a freshly instantiated, never initialised instance.
 """
 
 from __future__ import annotations
@@ -93,12 +93,19 @@ def _inputs(md: Any) -> list[Any]:
     return [v for v in md.modelVariables if v.causality == "input"]
 
 
-def _element(name: str) -> tuple[str, int]:
-    """``"tau[2]"`` -> ("tau", 1); ``"y"`` -> ("y", 0)."""
+def _size(v: Any) -> int:
+    """Number of scalar values of a model variable (an FMI 3 array counts all)."""
+    return int(np.prod(v.shape)) if getattr(v, "shape", None) else 1
+
+
+def _elements(v: Any) -> tuple[str, list[int]]:
+    """Port name and element indices of a variable: ``"tau[2]"`` -> ("tau", [1]);
+    an FMI 3 array ``"tau"`` of 2 -> ("tau", [0, 1]); ``"y"`` -> ("y", [0])."""
+    name = v.name
     if name.endswith("]") and "[" in name:
         base, _, idx = name[:-1].rpartition("[")
-        return base, int(idx.split(",")[0]) - 1
-    return name, 0
+        return base, [int(idx.split(",")[0]) - 1]
+    return name, list(range(_size(v)))
 
 
 def _scaled_error(fmu_values: np.ndarray, native_values: np.ndarray) -> float:
@@ -118,12 +125,17 @@ def _input_table(md: Any, spec: ValidationSpec, widths: dict[str, int]) -> Optio
     for k in range(n):
         t0 = k * spec.hold
         for t in (t0, min((k + 1) * spec.hold, spec.stop_time + spec.hold)):
-            rows.append((t, *[values[_element(v.name)[0]][_element(v.name)[1], k] for v in inputs]))
-    dtype = [("time", np.float64)] + [(v.name, np.float64) for v in inputs]
+            row: list[Any] = [t]
+            for v in inputs:
+                base, idx = _elements(v)
+                row.append(values[base][idx, k] if v.shape else values[base][idx[0], k])
+            rows.append(tuple(row))
+    dtype = [("time", np.float64)] + [(v.name, np.float64, tuple(v.shape)) if v.shape else (v.name, np.float64)
+                                      for v in inputs]
     return np.array(rows, dtype=dtype)
 
 
-def _compare(result_times: np.ndarray, fmu_columns: dict[str, np.ndarray], native: Any,
+def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndarray]], native: Any,
              before_events: frozenset[str] = frozenset(), pre_event_rows: Optional[np.ndarray] = None) -> float:
     """Largest scaled error of the FMU's outputs against blockrc's dense output.
 
@@ -132,9 +144,10 @@ def _compare(result_times: np.ndarray, fmu_columns: dict[str, np.ndarray], nativ
     (default: every row after the first).
     """
     worst = 0.0
-    for name, column in fmu_columns.items():
-        base, idx = _element(name)
-        times, values = np.asarray(result_times, dtype=float).copy(), column
+    for variable, column in fmu_columns.values():
+        base, idx = _elements(variable)
+        times = np.asarray(result_times, dtype=float).copy()
+        values = np.asarray(column, dtype=float).reshape(len(times), -1)
         if base in before_events:
             rows = pre_event_rows if pre_event_rows is not None else times > 0
             if pre_event_rows is None:
@@ -158,11 +171,14 @@ def run_me(fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int]) -> 
 class _Slave:
     """The few calls the CS check needs, over FMPy's FMU2Slave / FMU3Slave."""
 
-    def __init__(self, fmu: Path, md: Any, unzipdir: str) -> None:
+    def __init__(self, fmu: Path, md: Any, unzipdir: str, initialize: bool = True) -> None:
         from fmpy import instantiate_fmu
 
         self.v3 = md.fmiVersion.startswith("3")
+        self.sizes = {v.valueReference: _size(v) for v in md.modelVariables}
         self.fmu = instantiate_fmu(unzipdir, md, fmi_type="CoSimulation")
+        if not initialize:
+            return
         if self.v3:
             self.fmu.enterInitializationMode(startTime=0.0)
         else:
@@ -174,7 +190,9 @@ class _Slave:
         (self.fmu.setFloat64 if self.v3 else self.fmu.setReal)(vrs, values)
 
     def get(self, vrs: list[int]) -> list[float]:
-        return list((self.fmu.getFloat64 if self.v3 else self.fmu.getReal)(vrs))
+        if self.v3:
+            return list(self.fmu.getFloat64(vrs, sum(self.sizes[vr] for vr in vrs)))
+        return list(self.fmu.getReal(vrs))
 
     def step(self, t: float, h: float) -> None:
         self.fmu.doStep(t, h)
@@ -201,12 +219,13 @@ class _Slave:
 
 def run_cs(
     fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int], check_state: bool = True
-) -> tuple[np.ndarray, dict[str, np.ndarray], bool]:
+) -> tuple[np.ndarray, dict[str, tuple[Any, np.ndarray]], bool]:
     """Step a CS FMU at ``step_size`` with the staircase inputs.
 
-    With ``check_state``, the middle step is run three times: as is, from a saved
-    FMU state, and from a serialized-and-restored copy; the third result says
-    whether all three gave the same outputs.
+    With ``check_state``, the middle step is run four times: as is, from a saved
+    FMU state, from a serialized-and-restored copy, and in a fresh instance that
+    deserialises the copy; the third result says whether all gave the same
+    outputs, bit for bit.
     """
     from fmpy import extract
 
@@ -224,7 +243,7 @@ def run_cs(
         def set_inputs(t: float) -> None:
             if in_vrs:
                 j = int(np.floor(t / spec.hold + 1e-9))
-                slave.set(in_vrs, [float(values[_element(v.name)[0]][_element(v.name)[1], j]) for v in inputs])
+                slave.set(in_vrs, [float(values[base][i, j]) for base, idx in map(_elements, inputs) for i in idx])
 
         for k in range(n + 1):
             t = k * spec.step_size
@@ -245,7 +264,14 @@ def run_cs(
                 slave.set_state(copy)
                 slave.step(t, spec.step_size)
                 third = slave.get(out_vrs)
-                restored_ok = first == second == third
+                fresh = _Slave(fmu, md, unzipdir, initialize=False)
+                fresh_state = fresh.deserialize(blob)
+                fresh.set_state(fresh_state)
+                fresh.step(t, spec.step_size)
+                fourth = fresh.get(out_vrs)
+                fresh.free_state(fresh_state)
+                fresh.close()
+                restored_ok = first == second == third == fourth
                 slave.free_state(state)
                 slave.free_state(copy)
             else:
@@ -254,7 +280,11 @@ def run_cs(
     finally:
         shutil.rmtree(unzipdir, ignore_errors=True)
     data = np.array(rows)
-    return np.array(times), {v.name: data[:, i] for i, v in enumerate(outputs)}, restored_ok
+    columns, at = {}, 0
+    for v in outputs:
+        columns[v.name] = (v, data[:, at:at + _size(v)])
+        at += _size(v)
+    return np.array(times), columns, restored_ok
 
 
 def validate_export(
@@ -282,7 +312,8 @@ def validate_export(
     flat = diagram.flat
     widths = {name: ext.width for name, ext in flat.external_inputs.items()}
     try:
-        smoke = fmpy.simulate_fmu(str(fmu), stop_time=spec.stop_time, output_interval=spec.step_size,
+        smoke = fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange" if fmi_type == "me" else "CoSimulation",
+                                  stop_time=spec.stop_time, output_interval=spec.step_size,
                                   input=_input_table(md, spec, widths))
     except Exception as exc:  # noqa: BLE001 - any failure of the binary is reported with the FMU
         raise FmuError("the exported FMU does not run in fmpy.simulate_fmu", block=diagram.name,
@@ -294,7 +325,7 @@ def validate_export(
         times = res["time"]
         pre_event = np.zeros(len(times), dtype=bool)
         pre_event[:-1] = times[:-1] == times[1:]  # FMPy records an event as two rows
-        err = _compare(times, {v.name: res[v.name] for v in _outputs(md)}, native, held_outputs, pre_event)
+        err = _compare(times, {v.name: (v, res[v.name]) for v in _outputs(md)}, native, held_outputs, pre_event)
         bound = spec.me_tolerance
     else:
         times, columns, restored = run_cs(fmu, md, spec, widths)

@@ -1,14 +1,24 @@
-"""The FMI variables of an exported diagram: names, value references, causality.
+"""The FMI variables of an exported diagram: names, value references, shapes, quantities.
 
 One :class:`FmuVariables` object describes the interface of one export; both the
 model description (``modelDescription.xml``) and the generated variable table of
 the C code (``model.c``) are written from it, so they cannot disagree.
 
-Naming (``variableNamingConvention="structured"``): a port of width 1 is one
-variable named like the port; a port of width w > 1 gives ``name[1]`` ...
-``name[w]``. Parameters are flattened column-major (CasADi's order); a matrix
-parameter ``K`` of shape (r, c) gives ``K[i,j]``. States are ``<leaf>.x[i]`` and
-their derivatives ``der(<leaf>.x[i])`` (derivatives in model exchange only).
+Naming (``variableNamingConvention="structured"``):
+
+* FMI 3: a port, parameter or state part of width w > 1 is one array variable
+  (``<Dimension start="w"/>``; a matrix parameter has two dimensions, its values
+  row-major); width 1 is a scalar named like the port.
+* FMI 2 (no arrays): ``name[1]`` ... ``name[w]``; a matrix parameter ``K`` of
+  shape (r, c) gives ``K[i,j]`` in column-major order (CasADi's).
+* States: ``<leaf>.<part>`` for the parts a block names
+  (:class:`~blockrc.framework.quantities.StatePart`, e.g. ``arm.q``, ``arm.qd``),
+  else ``<leaf>.x``; their derivatives ``der(<state>)`` (when requested).
+
+Units, bounds, nominals and descriptions come from the export's ``quantities``
+(by port, parameter or state name), then from the blocks' own
+:class:`~blockrc.framework.quantities.Quantities`, and signal units also from
+propagation along the wires (:mod:`blockrc.fmi.export.units`).
 """
 
 from __future__ import annotations
@@ -18,9 +28,12 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
+from ...blocks import Integrator
 from ...errors import ParameterError
 from ...framework.flat import FlatSystem
 from ...framework.layout import Layout
+from ...framework.quantities import Quantity, StatePart, quantities_of
+from .units import derivative_unit, infer_signal_units
 
 #: Kind codes shared with ``c/brc_model.h`` (BrcVarKind).
 KIND_CODES = {"time": 0, "input": 1, "output": 2, "parameter": 3, "state": 4, "derivative": 5}
@@ -28,7 +41,7 @@ KIND_CODES = {"time": 0, "input": 1, "output": 2, "parameter": 3, "state": 4, "d
 
 @dataclass(frozen=True)
 class FmuVariable:
-    """One scalar FMI variable.
+    """One FMI variable: a scalar, or (FMI 3) an array.
 
     Attributes
     ----------
@@ -39,14 +52,17 @@ class FmuVariable:
     kind : str
         ``"time"``, ``"input"``, ``"output"``, ``"parameter"``, ``"state"`` or
         ``"derivative"``.
-    index : int
-        Position in the flat vector the kind refers to (ext, signals, p, xc, xdot).
-    start : float or None
-        Start value (inputs, parameters, states).
-    unit : str or None
-        Unit name, declared in the model description's unit definitions.
+    indices : tuple of int
+        Positions in the flat vector of the kind (ext, signals, p, xc, xdot), one
+        per element in FMI order (row-major for FMI 3 arrays).
+    shape : tuple of int
+        ``()`` for a scalar, else the FMI 3 array dimensions.
+    start : tuple of float or None
+        Start values of the elements (inputs, parameters, states).
+    quantity : Quantity
+        Unit, ``min``, ``max``, ``nominal`` (and the block's description).
     description : str
-        Human-readable origin (block path and port or parameter).
+        Human-readable origin (block path and port, parameter or state).
     state_of : int or None
         For a derivative: the value reference of its state.
     """
@@ -54,11 +70,25 @@ class FmuVariable:
     name: str
     value_reference: int
     kind: str
-    index: int
-    start: Optional[float] = None
-    unit: Optional[str] = None
+    indices: tuple[int, ...]
+    shape: tuple[int, ...] = ()
+    start: Optional[tuple[float, ...]] = None
+    quantity: Quantity = field(default_factory=Quantity)
     description: str = ""
     state_of: Optional[int] = None
+
+    @property
+    def index(self) -> int:
+        """The first element's position (a scalar's only one)."""
+        return self.indices[0]
+
+    @property
+    def unit(self) -> Optional[str]:
+        return self.quantity.unit
+
+    @property
+    def size(self) -> int:
+        return len(self.indices)
 
     @property
     def causality(self) -> str:
@@ -72,7 +102,7 @@ class FmuVariable:
 
 
 def element_names(name: str, shape: tuple[int, ...]) -> list[str]:
-    """FMI names of the elements of a value of ``shape`` (column-major)."""
+    """FMI 2 names of the elements of a value of ``shape`` (column-major)."""
     if not shape or int(np.prod(shape)) == 1:
         return [name]
     if len(shape) == 1:
@@ -81,11 +111,27 @@ def element_names(name: str, shape: tuple[int, ...]) -> list[str]:
     return [f"{name}[{i + 1},{j + 1}]" for j in range(cols) for i in range(rows)]
 
 
+def _row_major(shape: tuple[int, ...]) -> list[int]:
+    """Column-major flat positions of the elements of ``shape`` in row-major order."""
+    if len(shape) < 2:
+        return list(range(int(np.prod(shape)) if shape else 1))
+    rows, cols = shape
+    return [j * rows + i for i in range(rows) for j in range(cols)]
+
+
 @dataclass
 class FmuVariables:
-    """All variables of one export, in value-reference order."""
+    """All variables of one export, in value-reference order.
+
+    Attributes
+    ----------
+    variables : list of FmuVariable
+    warnings : list of str
+        What the unit inference could not decide.
+    """
 
     variables: list[FmuVariable] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     def of_kind(self, kind: str) -> list[FmuVariable]:
         return [v for v in self.variables if v.kind == kind]
@@ -100,6 +146,46 @@ class FmuVariables:
     def units(self) -> list[str]:
         return sorted({v.unit for v in self.variables if v.unit})
 
+    def state_nominals(self, n_states: int) -> np.ndarray:
+        """Nominal of each continuous state (1 where none is declared)."""
+        out = np.ones(n_states)
+        for v in self.of_kind("state"):
+            if v.quantity.nominal is not None:
+                out[list(v.indices)] = abs(float(v.quantity.nominal))
+        return out
+
+
+class _Builder:
+    """Appends variables of one FMI version (scalars per element in FMI 2, arrays in FMI 3)."""
+
+    def __init__(self, fmi_version: int) -> None:
+        self.version = fmi_version
+        self.out: list[FmuVariable] = []
+
+    def add(self, name: str, kind: str, flat_indices: Sequence[int], shape: tuple[int, ...],
+            start: Optional[Sequence[float]], quantity: Quantity, description: str,
+) -> list[FmuVariable]:
+        """Add the value of ``shape`` whose column-major elements sit at ``flat_indices``."""
+        size = len(flat_indices)
+        starts = None if start is None else [float(x) for x in start]
+        added = []
+        if self.version == 3 or size == 1:
+            order = _row_major(shape) if size > 1 else [0]
+            dims = tuple(shape) if size > 1 else ()
+            if len(dims) == 2 and 1 in dims:
+                dims = (size,)
+            added.append(FmuVariable(
+                name, len(self.out), kind, tuple(int(flat_indices[k]) for k in order), dims,
+                None if starts is None else tuple(starts[k] for k in order), quantity, description))
+            self.out.append(added[-1])
+        else:
+            for k, el in enumerate(element_names(name, tuple(shape))):
+                added.append(FmuVariable(
+                    el, len(self.out), kind, (int(flat_indices[k]),), (), None if starts is None else (starts[k],),
+                    quantity, description))
+                self.out.append(added[-1])
+        return added
+
 
 def build_variables(
     flat: FlatSystem,
@@ -108,7 +194,7 @@ def build_variables(
     with_states: bool,
     with_derivatives: bool,
     parameters: Sequence[str],
-    units: Mapping[str, str],
+    quantities: Mapping[str, Quantity],
     xc0: np.ndarray,
     p0: np.ndarray,
 ) -> FmuVariables:
@@ -119,7 +205,7 @@ def build_variables(
     flat, layout : FlatSystem, Layout
         The flattened diagram and its vector layout.
     fmi_version : {2, 3}
-        FMI 3 gets the independent variable ``time`` at value reference 0.
+        FMI 3 gets the independent variable ``time`` at value reference 0 and arrays.
     with_states : bool
         Add the continuous states (local, settable before initialization).
     with_derivatives : bool
@@ -127,54 +213,102 @@ def build_variables(
     parameters : sequence of str
         ``"leaf/path.name"`` (path relative to the top diagram) of each exported
         parameter; its FMI name is ``name`` if that is unique, else ``leaf.path.name``.
-    units : mapping
-        Unit per FMI base name (port or parameter name, without ``[i]``).
+    quantities : mapping
+        Unit, bounds, nominal per FMI base name (port, parameter or state name,
+        without ``[i]``); they win over the blocks' declarations.
     xc0, p0 : ndarray
         Start values of the states and of the flat parameter vector.
     """
-    out: list[FmuVariable] = []
-
-    def add(name: str, kind: str, index: int, **kw: object) -> FmuVariable:
-        var = FmuVariable(name, len(out), kind, index, **kw)  # type: ignore[arg-type]
-        out.append(var)
-        return var
-
+    b = _Builder(fmi_version)
+    signal_units = infer_signal_units(flat, quantities)
     if fmi_version == 3:
-        add("time", "time", 0, unit="s", description="simulation time")
+        b.add("time", "time", [0], (), None, Quantity("s"), "simulation time")
     for name, sl in layout.external.items():
-        for k, el in enumerate(element_names(name, (sl.stop - sl.start,))):
-            add(el, "input", sl.start + k, start=0.0, unit=units.get(name), description=f"input {name}")
+        ext = flat.external_inputs[name]
+        q = _signal_quantity(flat, ext.signal, signal_units.units, quantities.get(name))
+        width = sl.stop - sl.start
+        b.add(name, "input", range(sl.start, sl.stop), (width,), [0.0] * width, q,
+              _describe("input", name, q, "", [f"{flat.leaves[li].path}.{flat.leaves[li].block.inputs[pi].name}"
+                                                 for li, pi in ext.destinations][:1]))
     for name, sid in flat.outputs.items():
         sl = layout.signal[sid]
-        for k, el in enumerate(element_names(name, (sl.stop - sl.start,))):
-            add(el, "output", sl.start + k, unit=units.get(name),
-                description=f"output {name} ({flat.signals[sid].name})")
+        q = _signal_quantity(flat, sid, signal_units.units, quantities.get(name))
+        b.add(name, "output", range(sl.start, sl.stop), (sl.stop - sl.start,), None, q,
+              _describe("output", name, q, flat.signals[sid].name, []))
     selected = [_parse_parameter(flat, spec) for spec in parameters]
     short = [name for _, name in selected]
     for (leaf_index, pname), spec in zip(selected, parameters):
         leaf = flat.leaves[leaf_index]
         base = pname if short.count(pname) == 1 else spec.replace("/", ".")
+        declared = quantities_of(leaf.block).parameters.get(pname, Quantity())
+        q = declared.merged(quantities.get(pname, Quantity())).merged(quantities.get(base, Quantity()))
         off = layout.params[leaf_index].start
         for shape_name, shape in layout.param_shapes[leaf_index].items():
             size = int(np.prod(shape)) if shape else 1
             if shape_name == pname:
-                for k, el in enumerate(element_names(base, shape)):
-                    add(el, "parameter", off + k, start=float(p0[off + k]), unit=units.get(pname) or units.get(base),
-                        description=f"parameter {pname} of {leaf.path}")
+                idx = list(range(off, off + size))
+                b.add(base, "parameter", idx, tuple(shape) if shape else (), p0[idx], q,
+                      f"{q.description + ': ' if q.description else ''}parameter {pname} of {leaf.path}")
             off += size
     if with_states:
         states = []
         for li in layout.continuous_leaves:
             leaf = flat.leaves[li]
             sl = layout.xc[li]
-            rel = leaf.path.split("/", 1)[1] if "/" in leaf.path else leaf.path
-            for k, el in enumerate(element_names(f"{rel.replace('/', '.')}.x", (sl.stop - sl.start,))):
-                states.append(add(el, "state", sl.start + k, start=float(xc0[sl.start + k]),
-                                  description=f"continuous state of {leaf.path}"))
+            rel = (leaf.path.split("/", 1)[1] if "/" in leaf.path else leaf.path).replace("/", ".")
+            start = sl.start
+            for part in _state_parts(flat, leaf.index, sl.stop - sl.start, signal_units.units):
+                name = f"{rel}.{part.name}"
+                q = part.quantity.merged(quantities.get(name, Quantity()))
+                idx = list(range(start, start + part.size))
+                words = q.description or "continuous state"
+                states += b.add(name, "state", idx, (part.size,), xc0[idx], q, f"{words} of {leaf.path}")
+                start += part.size
         for s in states if with_derivatives else []:
-            add(f"der({s.name})", "derivative", s.index, state_of=s.value_reference,
-                description=f"derivative of {s.name}")
-    return FmuVariables(out)
+            q = Quantity(derivative_unit(s.unit), description=f"time derivative of {s.name}")
+            b.out.append(FmuVariable(f"der({s.name})", len(b.out), "derivative", s.indices, s.shape, None, q,
+                                     q.description, s.value_reference))
+    return FmuVariables(b.out, signal_units.warnings)
+
+
+def _signal_quantity(flat: FlatSystem, sid: int, units: Mapping[int, str], explicit: Optional[Quantity]) -> Quantity:
+    """What the blocks at either end of a signal declare, the inferred unit, the export's override."""
+    declared = Quantity()
+    sig = flat.signals[sid]
+    ends = []
+    if sig.leaf >= 0:
+        ends.append((flat.leaves[sig.leaf].block, flat.leaves[sig.leaf].block.outputs[sig.port].name))
+    for leaf in flat.leaves:
+        for port, s in zip(leaf.block.inputs, leaf.input_signals):
+            if s == sid:
+                ends.append((leaf.block, port.name))
+    for block, port in ends:
+        q = quantities_of(block).ports.get(port)
+        if q is not None:
+            declared = q.merged(declared) if declared.unit else declared.merged(q)
+            break
+    q = Quantity(units.get(sid), declared.min, declared.max, declared.nominal, declared.description)
+    return q.merged(explicit) if explicit is not None else q
+
+
+def _describe(kind: str, name: str, q: Quantity, signal: str, destinations: list[str]) -> str:
+    where = f" ({signal})" if signal else (f" (to {destinations[0]})" if destinations else "")
+    return f"{q.description + ': ' if q.description else ''}{kind} {name}{where}"
+
+
+def _state_parts(flat: FlatSystem, leaf_index: int, size: int, units: Mapping[int, str]) -> tuple[StatePart, ...]:
+    """The named parts of a leaf's continuous state (one part ``x`` if the block names none)."""
+    leaf = flat.leaves[leaf_index]
+    parts = quantities_of(leaf.block).state
+    if parts:
+        if sum(p.size for p in parts) != size:
+            raise ParameterError(
+                "the named parts of the state do not add up to its size", block=leaf.path, parameter="quantities",
+                expected=size, found=[(p.name, p.size) for p in parts],
+            )
+        return parts
+    unit = units.get(leaf.output_signals[0]) if isinstance(leaf.block, Integrator) else None
+    return (StatePart("x", size, Quantity(unit)),)
 
 
 def _parse_parameter(flat: FlatSystem, spec: str) -> tuple[int, str]:

@@ -81,10 +81,11 @@ def _state_start_values(block: Any, x0: np.ndarray) -> dict[str, Any]:
     """Start values that put the arm FMU's state at ``x0 = (q1, q2, qd1, qd2)``.
 
     The state vector is found as the Model Exchange continuous states (the
-    variables named by ``derivative`` attributes), or else as the one group of 4
-    continuous local variables with an exact start value (a Co-Simulation FMU,
-    e.g. blockrc's ``arm.x[1..4]``). Its order is ``TwoLinkArm``'s, checked against
-    the ``ModelStructure`` where the outputs list their state dependencies.
+    variables named by ``derivative`` attributes), or else as the continuous local
+    variables with an exact start value (a Co-Simulation FMU): one group of 4, or
+    groups of 4 values in all (blockrc's ``arm.q``, ``arm.qd``: scalars in FMI 2,
+    arrays in FMI 3). Its order is ``TwoLinkArm``'s, checked against the
+    ``ModelStructure`` where the outputs list their state dependencies.
     """
     md = block.archive.model_description
     states = [u.variable.derivative for u in md.derivatives if getattr(u.variable, "derivative", None) is not None]
@@ -93,12 +94,23 @@ def _state_start_values(block: Any, x0: np.ndarray) -> dict[str, Any]:
             v for v in md.modelVariables
             if v.causality == "local" and v.variability == "continuous" and v.initial in ("exact", "approx") and v.start is not None
         ]
-        groups = [g for g in group_variables(candidates, block.archive.label, "state") if g.width == 4]
-        if len(groups) != 1:
-            raise _no_state(block, f"found {len(groups)} candidate state vectors of 4 elements")
-        states = list(groups[0].variables)
-    if len(states) == 1 and variable_width(states[0]) == 4:  # an FMI 3 array state
-        return {states[0].name: x0}
+        groups = group_variables(candidates, block.archive.label, "state")
+        whole = [g for g in groups if g.width == 4]
+        if len(whole) == 1:
+            states = list(whole[0].variables)
+        elif sum(g.width for g in groups) == 4:  # the state in named parts (blockrc's arm.q, arm.qd)
+            states = [v for g in groups for v in g.variables]
+        else:
+            raise _no_state(block, f"found {len(whole)} candidate state vectors of 4 elements")
+    if any(variable_width(s) > 1 for s in states):  # FMI 3 arrays, in model-description order
+        if sum(variable_width(s) for s in states) != 4:
+            raise _no_state(block, f"{sum(variable_width(s) for s in states)} continuous state values")
+        out, at = {}, 0
+        for s in states:
+            w = variable_width(s)
+            out[s.name] = x0[at:at + w] if w > 1 else float(x0[at])
+            at += w
+        return out
     if len(states) != 4:
         raise _no_state(block, f"{len(states)} continuous states")
     deps = {u.variable.name: u.dependencies for u in md.outputs}

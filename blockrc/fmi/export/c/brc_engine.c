@@ -1,12 +1,12 @@
-/* brc_engine.c -- blockrc's hybrid scheduler in C (see brc_engine.h). */
+/* brc_engine.c -- blockrc's hybrid scheduler in C (see brc_engine.h).
+ * Compiled only as part of fmu.c (on its own this file is empty). */
+#ifdef BRC_UNITY_BUILD
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "brc_engine.h"
 #include "brc_solver.h"
-
-static double max2(double a, double b) { return a > b ? a : b; }
 
 static int fail(BrcEngine *e, const char *what, double t) {
     snprintf(e->message, sizeof(e->message), "%s (t = %.17g s)", what, t);
@@ -38,15 +38,15 @@ static long long ticks_at_or_after(const BrcModel *m, double t) {
     return n;
 }
 
-int brc_next_event_time(const BrcEngine *e, double *time) {
+static int brc_next_event_time(const BrcEngine *e, double *time) {
     if (!e->has_tick) return 0;
     *time = to_time(e->m, e->next_tick);
     return 1;
 }
 
-double brc_snap_to_tick(const BrcEngine *e, double stop) {
+static double brc_snap_to_tick(const BrcEngine *e, double stop) {
     double tk;
-    if (brc_next_event_time(e, &tk) && fabs(tk - stop) <= 1e-12 * max2(1.0, fabs(stop))) return tk;
+    if (brc_next_event_time(e, &tk) && fabs(tk - stop) <= 1e-12 * fmax(1.0, fabs(stop))) return tk;
     return stop;
 }
 
@@ -68,7 +68,7 @@ static int call(BrcEngine *e, const BrcFunction *fn, const double **arg, double 
 
 static int eval_signals(BrcEngine *e, double t, const double *xc, double *sig) {
     ext_at(e, t);
-    const double *arg[] = {&t, xc, e->held, e->hist, e->p, e->ext_now, END_ARGS};
+    const double *arg[] = {&t, xc, e->xd, e->held, e->hist, e->p, e->ext_now, END_ARGS};
     double *res[] = {sig, END_RES};
     return call(e, &e->m->signals, arg, res);
 }
@@ -76,7 +76,7 @@ static int eval_signals(BrcEngine *e, double t, const double *xc, double *sig) {
 static int rhs(void *ctx, double t, const double *x, double *xdot) {
     BrcEngine *e = (BrcEngine *)ctx;
     ext_at(e, t);
-    const double *arg[] = {&t, x, e->held, e->hist, e->p, e->ext_now, END_ARGS};
+    const double *arg[] = {&t, x, e->xd, e->held, e->hist, e->p, e->ext_now, END_ARGS};
     double *res[] = {xdot, END_RES};
     if (call(e, &e->m->ode, arg, res)) return -1;
     for (int i = 0; i < e->m->n_xc; i++)
@@ -84,43 +84,94 @@ static int rhs(void *ctx, double t, const double *x, double *xdot) {
     return 0;
 }
 
-int brc_signals(BrcEngine *e) {
+static int brc_signals(BrcEngine *e) {
+    if (e->signals_valid) return 0;
     fill_history(e, e->t, e->t);
     if (eval_signals(e, e->t, e->xc, e->sig)) return fail(e, "the signals could not be evaluated", e->t);
+    e->signals_valid = 1;
     return 0;
 }
 
-int brc_derivatives(BrcEngine *e) {
+static int brc_derivatives(BrcEngine *e) {
     if (rhs(e, e->t, e->xc, e->xdot)) return fail(e, "the state derivative is not finite", e->t);
     return 0;
 }
 
-int brc_signal_rates(BrcEngine *e, double *rates) {
+static int brc_signal_rates(BrcEngine *e, double *rates) {
     const BrcModel *m = e->m;
     if (!m->signal_rates) return fail(e, "this FMU was exported without output derivatives", e->t);
     double t = e->t;
     fill_history(e, t, t);
     ext_at(e, t);
-    const double *arg[] = {&t, e->xc, e->held, e->hist, e->p, e->ext_now, e->ext_rate, END_ARGS};
+    const double *arg[] = {&t, e->xc, e->xd, e->held, e->hist, e->p, e->ext_now, e->ext_rate, END_ARGS};
     double *res[] = {rates, END_RES};
     if (call(e, m->signal_rates, arg, res)) return fail(e, "the output derivatives could not be evaluated", t);
     return 0;
 }
 
-void brc_set_input(BrcEngine *e, int index, double value) {
+/* Jacobian-vector product of the continuous part at the current time. */
+static int brc_directional(BrcEngine *e) {
+    const BrcModel *m = e->m;
+    double t = e->t;
+    fill_history(e, t, t);
+    ext_at(e, t);
+    const double *arg[] = {&t, e->xc, e->xd, e->held, e->hist, e->p, e->ext_now, e->seed_xc, e->seed_ext, END_ARGS};
+    double *res[] = {e->sens_sig, e->sens_xdot, END_RES};
+    if (call(e, &m->directional, arg, res)) return fail(e, "the directional derivative could not be evaluated", t);
+    return 0;
+}
+
+/* Vector-Jacobian product: seeds on (sens_sig, sens_xdot), result into (seed_xc, seed_ext). */
+static int brc_adjoint(BrcEngine *e) {
+    const BrcModel *m = e->m;
+    double t = e->t;
+    fill_history(e, t, t);
+    ext_at(e, t);
+    const double *arg[] = {&t, e->xc, e->xd, e->held, e->hist, e->p, e->ext_now, e->sens_sig, e->sens_xdot, END_ARGS};
+    double *res[] = {e->seed_xc, e->seed_ext, END_RES};
+    if (call(e, &m->adjoint, arg, res)) return fail(e, "the adjoint derivative could not be evaluated", t);
+    return 0;
+}
+
+static int brc_event_indicators(BrcEngine *e, double *z, size_t n) {
+    const BrcModel *m = e->m;
+    if (n != (size_t)m->n_indicators) return fail(e, "wrong number of event indicators requested", e->t);
+    if (n == 0) return 0;
+    double t = e->t;
+    fill_history(e, t, t);
+    ext_at(e, t);
+    const double *arg[] = {&t, e->xc, e->xd, e->held, e->hist, e->p, e->ext_now, END_ARGS};
+    double *res[] = {z, END_RES};
+    if (call(e, m->indicators, arg, res)) return fail(e, "the event indicators could not be evaluated", t);
+    return 0;
+}
+
+static void brc_set_time(BrcEngine *e, double t) {
+    e->t = t;
+    e->signals_valid = 0;
+}
+
+static void brc_set_states(BrcEngine *e, const double *x) {
+    memcpy(e->xc, x, sizeof(double) * e->m->n_xc);
+    e->signals_valid = 0;
+}
+
+static void brc_set_input(BrcEngine *e, int index, double value) {
     /* keep the other inputs' extrapolation anchored at the current time */
     ext_at(e, e->t);
     memcpy(e->ext, e->ext_now, sizeof(double) * e->m->n_ext);
     e->ext_time = e->t;
     e->ext[index] = value;
     e->ext_rate[index] = 0.0;
+    e->signals_valid = 0;
 }
 
-void brc_set_input_rate(BrcEngine *e, int index, double rate) {
+static void brc_set_input_rate(BrcEngine *e, int index, double rate) {
     ext_at(e, e->t);
     memcpy(e->ext, e->ext_now, sizeof(double) * e->m->n_ext);
     e->ext_time = e->t;
     e->ext_rate[index] = rate;
+    e->signals_valid = 0;
 }
 
 /* ------------------------------------------------------------------ history */
@@ -199,11 +250,11 @@ static void fill_history(BrcEngine *e, double ta, double tb) {
 /* ------------------------------------------------------------------ life cycle */
 static long long max_ll(long long a, long long b) { return a > b ? a : b; }
 
-BrcEngine *brc_new(const BrcModel *m) {
+static BrcEngine *brc_new(const BrcModel *m) {
     BrcEngine *e = (BrcEngine *)calloc(1, sizeof(BrcEngine));
     if (!e) return NULL;
     e->m = m;
-    int nx = m->n_xc > 0 ? m->n_xc : 1;
+    size_t nx = (size_t)(m->n_xc > 0 ? m->n_xc : 1);
     size_t K = (size_t)(m->nodes > 0 ? m->nodes : 1);
     e->xc = calloc(nx, sizeof(double));
     e->xd = calloc(m->n_xd + 1, sizeof(double));
@@ -225,11 +276,18 @@ BrcEngine *brc_new(const BrcModel *m) {
     e->ev_sig = calloc(m->n_sig + 1, sizeof(double));
     e->ev_xd = calloc(m->n_xd + 1, sizeof(double));
     e->ev_held = calloc(m->n_held + 1, sizeof(double));
+    e->ev_xc = calloc(nx, sizeof(double));
+    e->ev_xdot = calloc(nx, sizeof(double));
+    e->seed_xc = calloc(nx, sizeof(double));
+    e->seed_ext = calloc(m->n_ext + 1, sizeof(double));
+    e->sens_sig = calloc(m->n_sig + 1, sizeof(double));
+    e->sens_xdot = calloc(nx, sizeof(double));
     long long sz_arg = 0, sz_res = 0, sz_iw = 0, sz_w = 0;
-    const BrcFunction *fns[3] = {&m->signals, &m->ode, m->signal_rates};
-    for (int i = 0; i < 3 + m->n_events; i++) {
-        const BrcFunction *f = i < 3 ? fns[i] : &m->events[i - 3];
-        if (!f) continue;
+    const BrcFunction *fns[6] = {&m->signals, &m->ode, m->signal_rates, &m->directional, &m->adjoint,
+                                 m->indicators};
+    for (int i = 0; i < 6 + m->n_events; i++) {
+        const BrcFunction *f = i < 6 ? fns[i] : &m->events[i - 6];
+        if (!f || !f->work) continue;
         long long a, r, iw, w;
         f->work(&a, &r, &iw, &w);
         sz_arg = max_ll(sz_arg, a);
@@ -237,29 +295,36 @@ BrcEngine *brc_new(const BrcModel *m) {
         sz_iw = max_ll(sz_iw, iw);
         sz_w = max_ll(sz_w, w);
     }
-    e->arg = calloc(sz_arg + 8, sizeof(double *));
+    e->arg = calloc(sz_arg + 12, sizeof(double *));
     e->res = calloc(sz_res + 4, sizeof(double *));
     e->iw = calloc(sz_iw + 1, sizeof(long long));
     e->w = calloc(sz_w + 1, sizeof(double));
     if (!e->xc || !e->xd || !e->held || !e->p || !e->ext || !e->ext_rate || !e->ext_now || !e->sig ||
         !e->xdot || !e->hist || !e->tracks || !e->ytmp || !e->yerr || !e->y1 || !e->node_x || !e->node_sig ||
-        !e->ev_sig || !e->ev_xd || !e->ev_held || !e->arg || !e->res || !e->iw || !e->w) {
+        !e->ev_sig || !e->ev_xd || !e->ev_held || !e->ev_xc || !e->ev_xdot || !e->seed_xc || !e->seed_ext ||
+        !e->sens_sig || !e->sens_xdot || !e->arg || !e->res || !e->iw || !e->w) {
         brc_free(e);
         return NULL;
     }
+    for (int i = 0; i < 7; i++)
+        if (!e->k[i]) {
+            brc_free(e);
+            return NULL;
+        }
     for (int d = 0; d < m->n_delays; d++) e->tracks[d].row = 2 + m->delays[d].width * m->nodes;
     brc_reset(e);
     return e;
 }
 
-void brc_free(BrcEngine *e) {
+static void brc_free(BrcEngine *e) {
     if (!e) return;
     if (e->tracks)
         for (int d = 0; d < e->m->n_delays; d++) free(e->tracks[d].data);
     free(e->tracks);
     free(e->breaks);
     double *bufs[] = {e->xc, e->xd, e->held, e->p, e->ext, e->ext_rate, e->ext_now, e->sig, e->xdot, e->hist,
-                      e->ytmp, e->yerr, e->y1, e->node_x, e->node_sig, e->ev_sig, e->ev_xd, e->ev_held, e->w};
+                      e->ytmp, e->yerr, e->y1, e->node_x, e->node_sig, e->ev_sig, e->ev_xd, e->ev_held, e->ev_xc,
+                      e->ev_xdot, e->seed_xc, e->seed_ext, e->sens_sig, e->sens_xdot, e->w};
     for (size_t i = 0; i < sizeof(bufs) / sizeof(bufs[0]); i++) free(bufs[i]);
     for (int i = 0; i < 7; i++) free(e->k[i]);
     free((void *)e->arg);
@@ -268,7 +333,7 @@ void brc_free(BrcEngine *e) {
     free(e);
 }
 
-void brc_reset(BrcEngine *e) {
+static void brc_reset(BrcEngine *e) {
     const BrcModel *m = e->m;
     e->t = 0.0;
     memcpy(e->xc, m->xc0, sizeof(double) * m->n_xc);
@@ -284,19 +349,24 @@ void brc_reset(BrcEngine *e) {
     e->has_tick = 0;
     e->next_tick = 0;
     e->started = 0;
+    e->phase = BRC_PHASE_INSTANTIATED;
+    e->start_time = 0.0;
     e->solver = m->solver;
     e->rtol = m->rtol;
     e->atol = m->atol;
     e->fixed_step = m->fixed_step;
     e->h_next = 0.0;
     e->n_steps = e->n_rejected = e->n_events = 0;
+    e->signals_valid = 0;
     e->message[0] = 0;
 }
 
-int brc_start(BrcEngine *e, double t0) {
+static int brc_start(BrcEngine *e) {
     const BrcModel *m = e->m;
+    double t0 = e->start_time;
     e->t = t0;
     e->ext_time = t0;
+    e->signals_valid = 0;
     if (m->n_delays > 0 && t0 != 0.0)
         return fail(e, "this FMU has delayed reads, whose initial history was exported for start time 0", t0);
     e->has_tick = m->n_rates > 0;
@@ -347,9 +417,50 @@ static int process_event(BrcEngine *e) {
     return 0;
 }
 
-int brc_process_due_events(BrcEngine *e) {
+static int brc_process_due_events(BrcEngine *e) {
     while (e->has_tick && to_time(e->m, e->next_tick) <= e->t)
         if (process_event(e)) return -1;
+    e->signals_valid = 0;
+    return 0;
+}
+
+static int brc_missed_event(const BrcEngine *e, double *tick_time) {
+    if (!e->has_tick) return 0;
+    double tk = to_time(e->m, e->next_tick);
+    *tick_time = tk;
+    return tk < e->t - 1e-12 * fmax(1.0, fabs(e->t));
+}
+
+static int differs(const double *a, const double *b, int n) {
+    for (int i = 0; i < n; i++)
+        if (a[i] != b[i] && !(isnan(a[i]) && isnan(b[i]))) return 1;
+    return 0;
+}
+
+/* One event iteration (docs/fmi-export.md, "Events in Model Exchange"). */
+static int brc_event_update(BrcEngine *e, BrcEventInfo *info) {
+    const BrcModel *m = e->m;
+    int nx = m->n_xc;
+    memset(info, 0, sizeof(*info));
+    if (nx) {
+        memcpy(e->ev_xc, e->xc, sizeof(double) * nx);
+        if (rhs(e, e->t, e->xc, e->ev_xdot)) return fail(e, "the state derivative is not finite", e->t);
+    }
+    /* 1. the time events due now: every rate that hits at this tick, in one event function */
+    long long before = e->n_events;
+    if (brc_process_due_events(e)) return -1;
+    info->ticks = e->n_events - before;
+    /* 2. state events: the resets of the event indicators whose sign changed go here
+          (m->n_indicators = 0 today); a reset that makes another indicator cross sets
+          info->discrete_states_need_update. */
+    /* 3. what changed for the importer's solver */
+    if (nx) {
+        if (rhs(e, e->t, e->xc, e->xdot)) return fail(e, "the state derivative is not finite", e->t);
+        info->values_changed = differs(e->ev_xc, e->xc, nx) || differs(e->ev_xdot, e->xdot, nx);
+    }
+    info->nominals_changed = 0; /* nominals are constants of the model description */
+    info->next_time_defined = brc_next_event_time(e, &info->next_time);
+    e->signals_valid = 0;
     return 0;
 }
 
@@ -403,10 +514,11 @@ static int interval(BrcEngine *e, double ta, double tb) {
         }
     }
     e->t = tb;
+    e->signals_valid = 0;
     return 0;
 }
 
-int brc_advance(BrcEngine *e, double stop) {
+static int brc_advance(BrcEngine *e, double stop) {
     const BrcModel *m = e->m;
     for (;;) {
         double t = e->t;
@@ -417,7 +529,7 @@ int brc_advance(BrcEngine *e, double stop) {
             double tk = to_time(m, e->next_tick);
             if (tk < tb) tb = tk;
         }
-        double tol = 1e-12 * max2(1.0, fabs(t));
+        double tol = 1e-12 * fmax(1.0, fabs(t));
         pop_breaks_until(e, t + tol);
         if (e->n_breaks && e->breaks[0] < tb - tol) tb = e->breaks[0];
         if (tb - t > m->max_interval * (1 + 1e-12)) tb = t + m->max_interval;
@@ -439,8 +551,9 @@ static int copy_track(BrcTrack *dst, const BrcTrack *src) {
     return 0;
 }
 
-int brc_copy_state(BrcEngine *dst, const BrcEngine *src) {
+static int brc_copy_state(BrcEngine *dst, const BrcEngine *src) {
     const BrcModel *m = src->m;
+    if (dst->m != src->m) return -1;
     dst->t = src->t;
     memcpy(dst->xc, src->xc, sizeof(double) * m->n_xc);
     memcpy(dst->xd, src->xd, sizeof(double) * m->n_xd);
@@ -452,6 +565,8 @@ int brc_copy_state(BrcEngine *dst, const BrcEngine *src) {
     dst->has_tick = src->has_tick;
     dst->next_tick = src->next_tick;
     dst->started = src->started;
+    dst->phase = src->phase;
+    dst->start_time = src->start_time;
     dst->solver = src->solver;
     dst->rtol = src->rtol;
     dst->atol = src->atol;
@@ -460,6 +575,7 @@ int brc_copy_state(BrcEngine *dst, const BrcEngine *src) {
     dst->n_steps = src->n_steps;
     dst->n_rejected = src->n_rejected;
     dst->n_events = src->n_events;
+    dst->signals_valid = 0;
     if (dst->cap_breaks < src->n_breaks) {
         double *b = (double *)realloc(dst->breaks, sizeof(double) * src->n_breaks);
         if (!b) return -1;
@@ -473,7 +589,7 @@ int brc_copy_state(BrcEngine *dst, const BrcEngine *src) {
     return 0;
 }
 
-BrcEngine *brc_clone(const BrcEngine *e) {
+static BrcEngine *brc_clone(const BrcEngine *e) {
     BrcEngine *c = brc_new(e->m);
     if (!c) return NULL;
     if (brc_copy_state(c, e)) {
@@ -483,25 +599,38 @@ BrcEngine *brc_clone(const BrcEngine *e) {
     return c;
 }
 
-/* Serialized layout (doubles): header, scalars, vectors, breaks, tracks. */
+/* Serialized layout (doubles): header (magic, format, token hash, size), scalars,
+   vectors, breaks, tracks. */
 #define BRC_STATE_MAGIC 4242.0
-#define BRC_SCALARS 14
+#define BRC_STATE_FORMAT 2.0
+#define BRC_HEADER 4
+#define BRC_SCALARS 16
 
-size_t brc_serialized_size(const BrcEngine *e) {
+/* FNV-1a hash of the instantiation token: a state of another FMU is refused. */
+static double token_hash(const char *token) {
+    unsigned long h = 2166136261UL;
+    for (const unsigned char *c = (const unsigned char *)token; *c; c++) h = ((h ^ *c) * 16777619UL) & 0xffffffffUL;
+    return (double)h;
+}
+
+static size_t brc_serialized_size(const BrcEngine *e) {
     const BrcModel *m = e->m;
-    size_t n = BRC_SCALARS + m->n_xc + m->n_xd + m->n_held + m->n_p + 2 * (size_t)m->n_ext + e->n_breaks;
+    size_t n = BRC_HEADER + BRC_SCALARS + m->n_xc + m->n_xd + m->n_held + m->n_p + 2 * (size_t)m->n_ext +
+               e->n_breaks;
     for (int d = 0; d < m->n_delays; d++) n += 1 + (size_t)e->tracks[d].count * e->tracks[d].row;
     return n;
 }
 
-void brc_serialize(const BrcEngine *e, double *out) {
+static void brc_serialize(const BrcEngine *e, double *out) {
     const BrcModel *m = e->m;
-    double scal[BRC_SCALARS] = {BRC_STATE_MAGIC, (double)brc_serialized_size(e), e->t, e->ext_time,
-                                (double)e->has_tick, (double)e->next_tick, (double)e->started, (double)e->solver,
-                                e->rtol, e->atol, e->fixed_step, e->h_next, (double)e->n_events, (double)e->n_breaks};
+    double head[BRC_HEADER + BRC_SCALARS] = {
+        BRC_STATE_MAGIC, BRC_STATE_FORMAT, token_hash(m->token), (double)brc_serialized_size(e),
+        e->t, e->ext_time, (double)e->has_tick, (double)e->next_tick, (double)e->started, (double)e->phase,
+        e->start_time, (double)e->solver, e->rtol, e->atol, e->fixed_step, e->h_next, (double)e->n_events,
+        (double)e->n_steps, (double)e->n_rejected, (double)e->n_breaks};
     size_t k = 0;
-    memcpy(out, scal, sizeof(scal));
-    k += BRC_SCALARS;
+    memcpy(out, head, sizeof(head));
+    k += BRC_HEADER + BRC_SCALARS;
 #define PUT(ptr, n) do { memcpy(out + k, (ptr), sizeof(double) * (size_t)(n)); k += (size_t)(n); } while (0)
     PUT(e->xc, m->n_xc);
     PUT(e->xd, m->n_xd);
@@ -517,22 +646,30 @@ void brc_serialize(const BrcEngine *e, double *out) {
 #undef PUT
 }
 
-int brc_deserialize(BrcEngine *e, const double *in, size_t n) {
+static int brc_deserialize(BrcEngine *e, const double *in, size_t n) {
     const BrcModel *m = e->m;
-    if (n < BRC_SCALARS || in[0] != BRC_STATE_MAGIC || (size_t)in[1] != n) return -1;
-    e->t = in[2];
-    e->ext_time = in[3];
-    e->has_tick = (int)in[4];
-    e->next_tick = (long long)in[5];
-    e->started = (int)in[6];
-    e->solver = (int)in[7];
-    e->rtol = in[8];
-    e->atol = in[9];
-    e->fixed_step = in[10];
-    e->h_next = in[11];
-    e->n_events = (long long)in[12];
-    int nb = (int)in[13];
-    size_t k = BRC_SCALARS;
+    if (n < BRC_HEADER + BRC_SCALARS || in[0] != BRC_STATE_MAGIC || in[1] != BRC_STATE_FORMAT ||
+        in[2] != token_hash(m->token) || (size_t)in[3] != n)
+        return -1;
+    const double *s = in + BRC_HEADER;
+    e->t = s[0];
+    e->ext_time = s[1];
+    e->has_tick = (int)s[2];
+    e->next_tick = (long long)s[3];
+    e->started = (int)s[4];
+    e->phase = (int)s[5];
+    e->start_time = s[6];
+    e->solver = (int)s[7];
+    e->rtol = s[8];
+    e->atol = s[9];
+    e->fixed_step = s[10];
+    e->h_next = s[11];
+    e->n_events = (long long)s[12];
+    e->n_steps = (long long)s[13];
+    e->n_rejected = (long long)s[14];
+    int nb = (int)s[15];
+    e->signals_valid = 0;
+    size_t k = BRC_HEADER + BRC_SCALARS;
 #define GET(ptr, cnt) do { if (k + (size_t)(cnt) > n) return -1; memcpy((ptr), in + k, sizeof(double) * (size_t)(cnt)); k += (size_t)(cnt); } while (0)
     GET(e->xc, m->n_xc);
     GET(e->xd, m->n_xd);
@@ -558,3 +695,5 @@ int brc_deserialize(BrcEngine *e, const double *in, size_t n) {
 #undef GET
     return k == n ? 0 : -1;
 }
+
+#endif /* BRC_UNITY_BUILD */

@@ -7,6 +7,8 @@
  * at the breakpoints of delayed reads (recorded interval ends plus the delay), and
  * every interval's delayed signals are kept as Chebyshev-Lobatto pieces, exactly
  * as blockrc keeps them.
+ *
+ * Everything declared here is static: the FMU is one translation unit (fmu.c).
  */
 #ifndef BRC_ENGINE_H
 #define BRC_ENGINE_H
@@ -19,6 +21,16 @@ typedef struct {
     int count, capacity, row;  /* row = 2 + width * nodes doubles per piece */
     double *data;
 } BrcTrack;
+
+/* Where the interface is in its life cycle; part of the FMU state, so that a state
+   restored into a fresh instance continues from where it was saved. */
+typedef enum {
+    BRC_PHASE_INSTANTIATED = 0,
+    BRC_PHASE_INITIALIZATION = 1,
+    BRC_PHASE_RUNNING = 2,     /* event / continuous-time mode (ME), step mode (CS) */
+    BRC_PHASE_TERMINATED = 3,
+    BRC_PHASE_ERROR = 4
+} BrcPhase;
 
 typedef struct {
     const BrcModel *m;
@@ -33,53 +45,84 @@ typedef struct {
     double *breaks;            /* future interval ends, ascending */
     BrcTrack *tracks;          /* one per delayed read */
     int started;
+    int phase;                 /* BrcPhase */
+    double start_time;         /* of the run (fmiSetupExperiment / fmi3EnterInitializationMode) */
     int solver;                /* 0: Dormand-Prince 5(4), 1: RK4 */
     double rtol, atol, fixed_step, h_next;
     long long n_steps, n_rejected, n_events;
-    /* work space (not part of the FMU state) */
+    /* caches and work space (not part of the FMU state) */
+    int signals_valid;         /* e->sig holds the signals at (t, xc, inputs) */
     const double **arg;
     double **res;
     long long *iw;
     double *w;
-    double *k[7], *ytmp, *yerr, *y1, *node_x, *node_sig, *ev_sig, *ev_xd, *ev_held;
+    double *k[7], *ytmp, *yerr, *y1, *node_x, *node_sig, *ev_sig, *ev_xd, *ev_held, *ev_xc, *ev_xdot;
+    double *seed_xc, *seed_ext, *sens_sig, *sens_xdot;
     char message[512];
 } BrcEngine;
 
-BrcEngine *brc_new(const BrcModel *m);
-void brc_free(BrcEngine *e);
-void brc_reset(BrcEngine *e);
+/* What one event iteration reports (fmi2EventInfo / fmi3UpdateDiscreteStates). */
+typedef struct {
+    int discrete_states_need_update;
+    int terminate;
+    int nominals_changed;
+    int values_changed;        /* states changed or the state derivative jumped */
+    int next_time_defined;
+    double next_time;
+    long long ticks;           /* sample ticks processed by this iteration */
+} BrcEventInfo;
 
-/* Initialise the clock, the held outputs and the delay history at time t0. */
-int brc_start(BrcEngine *e, double t0);
+static BrcEngine *brc_new(const BrcModel *m);
+static void brc_free(BrcEngine *e);
+static void brc_reset(BrcEngine *e);
+
+/* Initialise the clock, the held outputs and the delay history at e->start_time. */
+static int brc_start(BrcEngine *e);
 
 /* Process every event at or before the current time, then integrate to `stop`
    (events at `stop` itself are left for the next call). */
-int brc_advance(BrcEngine *e, double stop);
+static int brc_advance(BrcEngine *e, double stop);
 
 /* The instant of the next sample tick, if any (returns 0 if none). */
-int brc_next_event_time(const BrcEngine *e, double *time);
+static int brc_next_event_time(const BrcEngine *e, double *time);
 
 /* A stop time within rounding of the next sample instant is moved onto it. */
-double brc_snap_to_tick(const BrcEngine *e, double stop);
+static double brc_snap_to_tick(const BrcEngine *e, double stop);
 
-/* Process the events due at the current time (model exchange). */
-int brc_process_due_events(BrcEngine *e);
+/* Process the events due at the current time (co-simulation). */
+static int brc_process_due_events(BrcEngine *e);
+
+/* One event iteration at the current time (model exchange event mode). */
+static int brc_event_update(BrcEngine *e, BrcEventInfo *info);
+
+/* Whether a sample tick lies before the current time (the importer stepped over it). */
+static int brc_missed_event(const BrcEngine *e, double *tick_time);
+
+/* Event indicators at the current time into z[0..n) (n must be m->n_indicators). */
+static int brc_event_indicators(BrcEngine *e, double *z, size_t n);
 
 /* All signals / the state derivative at (t, xc) into e->sig / e->xdot. */
-int brc_signals(BrcEngine *e);
-int brc_derivatives(BrcEngine *e);
+static int brc_signals(BrcEngine *e);
+static int brc_derivatives(BrcEngine *e);
 /* d/dt of all signals (needs m->signal_rates) into `rates`. */
-int brc_signal_rates(BrcEngine *e, double *rates);
+static int brc_signal_rates(BrcEngine *e, double *rates);
+/* Directional derivative of (signals, xdot) along (e->seed_xc, e->seed_ext) into
+   (e->sens_sig, e->sens_xdot); adjoint: seeds on (sens_sig, sens_xdot), result in
+   (seed_xc, seed_ext). */
+static int brc_directional(BrcEngine *e);
+static int brc_adjoint(BrcEngine *e);
 
 /* Set input `index` at the current time; its rate is reset to 0. */
-void brc_set_input(BrcEngine *e, int index, double value);
-void brc_set_input_rate(BrcEngine *e, int index, double rate);
+static void brc_set_input(BrcEngine *e, int index, double value);
+static void brc_set_input_rate(BrcEngine *e, int index, double rate);
+static void brc_set_time(BrcEngine *e, double t);
+static void brc_set_states(BrcEngine *e, const double *x);
 
 /* FMU state: a deep copy of everything that changes during a run. */
-BrcEngine *brc_clone(const BrcEngine *e);
-int brc_copy_state(BrcEngine *dst, const BrcEngine *src);
-size_t brc_serialized_size(const BrcEngine *e);
-void brc_serialize(const BrcEngine *e, double *out);
-int brc_deserialize(BrcEngine *e, const double *in, size_t n);
+static BrcEngine *brc_clone(const BrcEngine *e);
+static int brc_copy_state(BrcEngine *dst, const BrcEngine *src);
+static size_t brc_serialized_size(const BrcEngine *e);
+static void brc_serialize(const BrcEngine *e, double *out);
+static int brc_deserialize(BrcEngine *e, const double *in, size_t n);
 
 #endif

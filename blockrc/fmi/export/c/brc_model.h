@@ -1,10 +1,13 @@
 /* brc_model.h -- what the model-specific (generated) part of a blockrc FMU provides.
  *
  * A blockrc FMU is shared, hand-written C (this folder: the scheduler, the ODE
- * solvers, the FMI 2 / FMI 3 functions) on top of two generated files:
+ * solvers, the variable access, the FMI 2 / FMI 3 functions) on top of two
+ * generated files:
  *   model_equations.c  CasADi's C code of the diagram's fused functions;
  *   model.c            the tables below (sizes, start values, clock, delays,
  *                      variables) and the one `brc_model` object.
+ * All of it is compiled as the one translation unit fmu.c, where everything but
+ * the FMI functions is static (see docs/fmi-export.md, "Symbols").
  *
  * Every model function has CasADi's calling convention
  *   int f(const double **arg, double **res, long long *iw, double *w, int mem)
@@ -42,22 +45,40 @@ typedef enum {
     BRC_VAR_DERIVATIVE = 5     /* xdot[index] */
 } BrcVarKind;
 
+/* One FMI variable: a scalar (FMI 2) or an array (FMI 3, row-major elements). */
 typedef struct {
+    const char *name;          /* FMI name, for messages */
     BrcVarKind kind;
-    int index;
+    int count;                 /* number of scalar values */
+    const int *index;          /* their positions in the vector of the kind */
+    double min, max;           /* bounds the setters check (-DBL_MAX / DBL_MAX: none) */
 } BrcVariable;
+
+/* The interfaces the model description declares (bit set). */
+#define BRC_MODEL_EXCHANGE 1
+#define BRC_CO_SIMULATION 2
 
 typedef struct {
     const char *identifier;    /* model identifier */
     const char *token;         /* instantiation token / GUID */
+    int interfaces;            /* BRC_MODEL_EXCHANGE | BRC_CO_SIMULATION */
     int n_xc, n_xd, n_held, n_hist, n_p, n_ext, n_sig;
     const double *xc0, *xd0, *held0, *p0, *ext0;
+    const double *xc_nominal;  /* nominal of each continuous state (model exchange) */
 
-    /* signals(t, xc, held, hist, p, ext) -> all signals; ode(...) -> xdot */
+    /* f(t, xc, xd, held, hist, p, ext): signals -> all signals; ode -> xdot */
     BrcFunction signals, ode;
-    /* output_rates(t, xc, held, hist, p, ext, ext_rate) -> d/dt of all signals
-       (may be NULL: no output derivatives) */
+    /* signal_rates(t, xc, xd, held, hist, p, ext, ext_rate) -> d/dt of all signals
+       (NULL: exported without output derivatives) */
     const BrcFunction *signal_rates;
+    /* directional(t, xc, xd, held, hist, p, ext, dxc, dext) -> (dsignals, dxdot);
+       adjoint(t, xc, xd, held, hist, p, ext, bsignals, bxdot) -> (bxc, bext) */
+    BrcFunction directional, adjoint;
+
+    /* State events: n_indicators event indicators
+       indicators(t, xc, xd, held, hist, p, ext) -> z (NULL while n_indicators = 0). */
+    int n_indicators;
+    const BrcFunction *indicators;
 
     /* Integer-tick clock: instant of tick n is (n * tick_num) / tick_den [s]. */
     int n_rates;
@@ -88,7 +109,5 @@ typedef struct {
     int n_vars;
     const BrcVariable *vars;   /* indexed by value reference */
 } BrcModel;
-
-extern const BrcModel brc_model;
 
 #endif

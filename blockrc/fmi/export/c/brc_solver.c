@@ -1,4 +1,6 @@
-/* brc_solver.c -- Dormand-Prince 5(4) with dense output, and fixed-step RK4. */
+/* brc_solver.c -- Dormand-Prince 5(4) with dense output, and fixed-step RK4.
+ * Compiled only as part of fmu.c (on its own this file is empty). */
+#ifdef BRC_UNITY_BUILD
 #include <math.h>
 #include <string.h>
 #include "brc_solver.h"
@@ -23,8 +25,6 @@ static const double D1 = -12715105075.0 / 11282082432.0, D3 = 87487479700.0 / 32
                     D4 = -10690763975.0 / 1880347072.0, D5 = 701980252875.0 / 199316789632.0,
                     D6 = -1453857185.0 / 822651844.0, D7 = 69997945.0 / 29380423.0;
 
-static double max2(double a, double b) { return a > b ? a : b; }
-static double min2(double a, double b) { return a < b ? a : b; }
 
 /* Dense output of the DOPRI5 step [t0, t0 + h] at theta in [0, 1]. */
 static void dopri_dense(const BrcSolver *s, double h, const double *x0, const double *x1, double theta,
@@ -77,7 +77,7 @@ static void emit(BrcSolver *s, int dense_kind, double t0, double h, const double
 static double error_norm(const BrcSolver *s, const double *x0, const double *x1, const double *err) {
     double sum = 0.0;
     for (int i = 0; i < s->n; i++) {
-        double sc = s->atol + s->rtol * max2(fabs(x0[i]), fabs(x1[i]));
+        double sc = s->atol + s->rtol * fmax(fabs(x0[i]), fabs(x1[i]));
         double r = err[i] / sc;
         sum += r * r;
     }
@@ -104,14 +104,14 @@ static int dopri5(BrcSolver *s, brc_rhs_fn f, void *ctx, double ta, double tb, d
         d1 = sqrt(d1 / n);
         h = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
     }
-    h = min2(h, span);
+    h = fmin(h, span);
     long long steps = 0;
     int rejected_last = 0;
     while (t < tb) {
         if (++steps > BRC_MAX_STEPS) return -3;
         int last = 0;
         if (t + h >= tb || t + 1.01 * h >= tb) { h = tb - t; last = 1; }
-        if (h <= 1e-14 * max2(1.0, fabs(t))) return -2;
+        if (h <= 1e-14 * fmax(1.0, fabs(t))) return -2;
         for (int i = 0; i < n; i++) y[i] = x[i] + h * A21 * k[0][i];
         if (f(ctx, t + C2 * h, y, k[1])) return -1;
         for (int i = 0; i < n; i++) y[i] = x[i] + h * (A31 * k[0][i] + A32 * k[1][i]);
@@ -141,14 +141,14 @@ static int dopri5(BrcSolver *s, brc_rhs_fn f, void *ctx, double ta, double tb, d
             t = t_new;
             double grow = rejected_last ? 1.0 : 5.0;
             rejected_last = 0;
-            double h_new = h * min2(grow, max2(0.2, fac));
+            double h_new = h * fmin(grow, fmax(0.2, fac));
             if (!last) *s->h_next = h_new;
             else if (h_new > *s->h_next || !(*s->h_next > 0)) *s->h_next = h_new;
             h = h_new;
         } else {
             (*s->n_rejected)++;
             rejected_last = 1;
-            h *= max2(0.2, min2(1.0, fac));
+            h *= fmax(0.2, fmin(1.0, fac));
         }
     }
     return all_finite(x, n) ? 0 : -4;
@@ -183,8 +183,10 @@ static int rk4(BrcSolver *s, brc_rhs_fn f, void *ctx, double ta, double tb, doub
     return all_finite(x, n) ? 0 : -4;
 }
 
-int brc_integrate(BrcSolver *s, brc_rhs_fn f, void *ctx, double ta, double tb, double *x, const double *times,
+static int brc_integrate(BrcSolver *s, brc_rhs_fn f, void *ctx, double ta, double tb, double *x, const double *times,
                   int n_out, double *out) {
     return s->method == 1 ? rk4(s, f, ctx, ta, tb, x, times, n_out, out)
                           : dopri5(s, f, ctx, ta, tb, x, times, n_out, out);
 }
+
+#endif /* BRC_UNITY_BUILD */

@@ -29,7 +29,7 @@ typedef struct {
 /* Integrate x (in/out) from ta to tb. Output times `times[0..n_out)` ascending in
    [ta, tb]; the states go to out[j * n ...]. Returns 0, or -1 (rhs failed),
    -2 (step size underflow), -3 (too many steps), -4 (non-finite state). */
-int brc_integrate(BrcSolver *s, brc_rhs_fn f, void *ctx, double ta, double tb, double *x,
+static int brc_integrate(BrcSolver *s, brc_rhs_fn f, void *ctx, double ta, double tb, double *x,
                   const double *times, int n_out, double *out);
 
 #endif

@@ -1,23 +1,26 @@
 /* fmi3_functions.c -- the FMI 3.0 API of every blockrc FMU (ME and CS), shared by all
  * exports. The model itself is the generated `brc_model` (brc_model.h); its run-time
- * is brc_engine.c.
+ * is brc_engine.c, its variables brc_access.c. Compiled only as part of fmu.c (on its
+ * own this file is empty); the FMI functions are its only external symbols.
  *
- * Supported: Model Exchange (derivatives, outputs, time events at sample ticks),
- * Co-Simulation (embedded solver, doStep landing on sample ticks, output
- * derivatives of order 1 when exported with them), get/set/serialize FMU state.
- * Not supported: scheduled execution, clocks, event mode in co-simulation, early
- * return, directional/adjoint derivatives, variable types other than Float64.
+ * Supported: Model Exchange (derivatives, outputs, time events at sample ticks,
+ * event iteration), Co-Simulation (embedded solver, doStep landing on sample ticks,
+ * output derivatives of order 1 when exported with them), array variables,
+ * directional and adjoint derivatives, get/set/serialize FMU state (also into a
+ * fresh instance). Not supported: scheduled execution, clocks, event mode in
+ * co-simulation, early return, variable types other than Float64.
  */
+#ifdef BRC_UNITY_BUILD
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include "fmi3Functions.h"
+#include "brc_access.h"
 #include "brc_engine.h"
 
 #define CO_SIMULATION(c) ((c)->cosim)
-
-typedef enum { ST_INSTANTIATED, ST_INITIALIZATION, ST_RUNNING, ST_TERMINATED, ST_ERROR } Fmi3State;
 
 typedef struct {
     BrcEngine *e;
@@ -25,15 +28,15 @@ typedef struct {
     fmi3LogMessageCallback logger;
     char name[128];
     int cosim;
-    int logging;
-    Fmi3State state;
-    double start_time;
-    int signals_valid;
+    int log_events;            /* category logEvents enabled (debug logging on) */
 } Fmi3Inst;
 
+static const char *const LOG_CATEGORIES[] = {"logEvents", "logStatusWarning", "logStatusError"};
+
+/* Errors and warnings always reach the logger; events only with debug logging on. */
 static void log_msg(Fmi3Inst *c, fmi3Status status, const char *category, const char *fmt, ...) {
     if (!c->logger) return;
-    if (status == fmi3OK && !c->logging) return;
+    if (status == fmi3OK && !c->log_events) return;
     char buf[1024];
     va_list ap;
     va_start(ap, fmt);
@@ -42,32 +45,47 @@ static void log_msg(Fmi3Inst *c, fmi3Status status, const char *category, const 
     c->logger(c->env, status, category, buf);
 }
 
-static fmi3Status engine_error(Fmi3Inst *c, const char *function) {
-    log_msg(c, fmi3Error, "logStatusError", "%s: %s", function, c->e->message);
-    c->state = ST_ERROR;
+/* A refused call (the message of the engine or of the variable access). */
+static fmi3Status report_failure(Fmi3Inst *c, const char *function) {
+    if (strstr(c->e->message, "(t = ")) log_msg(c, fmi3Error, "logStatusError", "%s: %s", function, c->e->message);
+    else log_msg(c, fmi3Error, "logStatusError", "%s: %s (t = %.17g s)", function, c->e->message, c->e->t);
     return fmi3Error;
 }
 
-static const BrcVariable *variable(Fmi3Inst *c, fmi3ValueReference vr, const char *function) {
-    if (vr >= (fmi3ValueReference)brc_model.n_vars) {
-        log_msg(c, fmi3Error, "logStatusError", "%s: unknown value reference %u", function, (unsigned)vr);
-        return NULL;
-    }
-    return &brc_model.vars[vr];
+/* A failure of the run itself: the instance can only be reset, restored or freed. */
+static fmi3Status engine_error(Fmi3Inst *c, const char *function) {
+    log_msg(c, fmi3Error, "logStatusError", "%s: %s", function, c->e->message);
+    c->e->phase = BRC_PHASE_ERROR;
+    return fmi3Error;
+}
+
+static fmi3Status refuse(Fmi3Inst *c, const char *function, const char *what) {
+    log_msg(c, fmi3Error, "logStatusError", "%s: %s", function, what);
+    return fmi3Error;
 }
 
 static fmi3Status unsupported(fmi3Instance inst, const char *function) {
-    log_msg((Fmi3Inst *)inst, fmi3Error, "logStatusError", "%s is not supported by this FMU", function);
-    return fmi3Error;
+    return refuse((Fmi3Inst *)inst, function, "not supported by this FMU");
 }
 
 /* ------------------------------------------------------------------ life cycle */
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance inst, fmi3Boolean loggingOn, size_t n, const fmi3String categories[]) {
-    (void)n;
-    (void)categories;
-    ((Fmi3Inst *)inst)->logging = loggingOn;
+    Fmi3Inst *c = (Fmi3Inst *)inst;
+    int events = 0;
+    for (size_t i = 0; i < n; i++) {
+        int known = 0;
+        for (size_t k = 0; k < sizeof(LOG_CATEGORIES) / sizeof(LOG_CATEGORIES[0]); k++)
+            if (categories[i] && strcmp(categories[i], LOG_CATEGORIES[k]) == 0) known = 1;
+        if (!known) {
+            log_msg(c, fmi3Error, "logStatusError", "fmi3SetDebugLogging: unknown log category %s (known: "
+                    "logEvents, logStatusWarning, logStatusError)", categories[i] ? categories[i] : "(null)");
+            return fmi3Error;
+        }
+        if (strcmp(categories[i], "logEvents") == 0) events = 1;
+    }
+    c->log_events = loggingOn && (n == 0 || events);
     return fmi3OK;
 }
 
@@ -75,6 +93,13 @@ static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3Boolean l
                                 fmi3LogMessageCallback logger, int cosim) {
     if (!token || strcmp(token, brc_model.token) != 0) {
         if (logger) logger(env, fmi3Error, "logStatusError", "fmi3Instantiate: wrong instantiation token");
+        return NULL;
+    }
+    if (!(brc_model.interfaces & (cosim ? BRC_CO_SIMULATION : BRC_MODEL_EXCHANGE))) {
+        if (logger)
+            logger(env, fmi3Error, "logStatusError", cosim ? "fmi3InstantiateCoSimulation: this FMU provides no "
+                   "Co-Simulation interface" : "fmi3InstantiateModelExchange: this FMU provides no Model Exchange "
+                   "interface");
         return NULL;
     }
     Fmi3Inst *c = (Fmi3Inst *)calloc(1, sizeof(Fmi3Inst));
@@ -88,8 +113,7 @@ static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3Boolean l
     c->logger = logger;
     snprintf(c->name, sizeof(c->name), "%s", name ? name : brc_model.identifier);
     c->cosim = cosim;
-    c->logging = loggingOn;
-    c->state = ST_INSTANTIATED;
+    c->log_events = loggingOn;
     return c;
 }
 
@@ -146,24 +170,22 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance inst, fmi3Boolean toleranceD
     Fmi3Inst *c = (Fmi3Inst *)inst;
     (void)stopTimeDefined;
     (void)stopTime;
-    c->start_time = startTime;
-    c->e->t = startTime;
+    c->e->start_time = startTime;
+    brc_set_time(c->e, startTime);
     if (toleranceDefined && tolerance > 0) {
         c->e->rtol = tolerance;
         c->e->atol = tolerance * 1e-2;
     }
-    c->state = ST_INITIALIZATION;
-    c->signals_valid = 0;
+    c->e->phase = BRC_PHASE_INITIALIZATION;
     return fmi3OK;
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance inst) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    if (brc_start(c->e, c->start_time)) return engine_error(c, "fmi3ExitInitializationMode");
+    if (brc_start(c->e)) return engine_error(c, "fmi3ExitInitializationMode");
     if (CO_SIMULATION(c) && brc_model.eager_events && brc_process_due_events(c->e))
         return engine_error(c, "fmi3ExitInitializationMode");
-    c->state = ST_RUNNING;
-    c->signals_valid = 0;
+    c->e->phase = BRC_PHASE_RUNNING;
     return fmi3OK;
 }
 
@@ -173,90 +195,33 @@ fmi3Status fmi3EnterEventMode(fmi3Instance inst) {
 }
 
 fmi3Status fmi3Terminate(fmi3Instance inst) {
-    ((Fmi3Inst *)inst)->state = ST_TERMINATED;
+    ((Fmi3Inst *)inst)->e->phase = BRC_PHASE_TERMINATED;
     return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance inst) {
-    Fmi3Inst *c = (Fmi3Inst *)inst;
-    brc_reset(c->e);
-    c->state = ST_INSTANTIATED;
-    c->signals_valid = 0;
-    c->start_time = 0.0;
+    brc_reset(((Fmi3Inst *)inst)->e);
     return fmi3OK;
 }
 
 /* ------------------------------------------------------------------ values */
-static int ensure_signals(Fmi3Inst *c) {
-    if (c->signals_valid) return 0;
-    if (brc_signals(c->e)) return -1;
-    c->signals_valid = 1;
-    return 0;
-}
-
 fmi3Status fmi3GetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t nValues) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    BrcEngine *e = c->e;
-    int derivs_done = 0;
-    if (nValues < nvr) return unsupported(inst, "fmi3GetFloat64 with arrays");
-    for (size_t i = 0; i < nvr; i++) {
-        const BrcVariable *v = variable(c, vr[i], "fmi3GetFloat64");
-        if (!v) return fmi3Error;
-        switch (v->kind) {
-        case BRC_VAR_TIME: values[i] = e->t; break;
-        case BRC_VAR_INPUT: values[i] = e->ext[v->index] + (e->t - e->ext_time) * e->ext_rate[v->index]; break;
-        case BRC_VAR_PARAMETER: values[i] = e->p[v->index]; break;
-        case BRC_VAR_STATE: values[i] = e->xc[v->index]; break;
-        case BRC_VAR_OUTPUT:
-            if (ensure_signals(c)) return engine_error(c, "fmi3GetFloat64");
-            values[i] = e->sig[v->index];
-            break;
-        case BRC_VAR_DERIVATIVE:
-            if (!derivs_done) {
-                if (brc_derivatives(e)) return engine_error(c, "fmi3GetFloat64");
-                derivs_done = 1;
-            }
-            values[i] = e->xdot[v->index];
-            break;
-        }
-    }
+    if (brc_get_real(c->e, vr, nvr, values, nValues)) return report_failure(c, "fmi3GetFloat64");
     return fmi3OK;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
                           size_t nValues) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    BrcEngine *e = c->e;
-    if (nValues < nvr) return unsupported(inst, "fmi3SetFloat64 with arrays");
-    for (size_t i = 0; i < nvr; i++) {
-        const BrcVariable *v = variable(c, vr[i], "fmi3SetFloat64");
-        if (!v) return fmi3Error;
-        switch (v->kind) {
-        case BRC_VAR_INPUT: brc_set_input(e, v->index, values[i]); break;
-        case BRC_VAR_PARAMETER: e->p[v->index] = values[i]; break;
-        case BRC_VAR_STATE:
-            if (c->state != ST_INSTANTIATED && c->state != ST_INITIALIZATION) {
-                log_msg(c, fmi3Error, "logStatusError",
-                        "fmi3SetFloat64: a state can only be set before initialization (use fmi3SetContinuousStates)");
-                return fmi3Error;
-            }
-            e->xc[v->index] = values[i];
-            break;
-        default:
-            log_msg(c, fmi3Error, "logStatusError", "fmi3SetFloat64: value reference %u is not settable",
-                    (unsigned)vr[i]);
-            return fmi3Error;
-        }
-    }
-    c->signals_valid = 0;
+    if (brc_set_real(c->e, vr, nvr, values, nValues)) return report_failure(c, "fmi3SetFloat64");
     return fmi3OK;
 }
 
 static fmi3Status no_vars(fmi3Instance inst, size_t nvr, const char *function) {
     if (nvr == 0) return fmi3OK;
-    log_msg((Fmi3Inst *)inst, fmi3Error, "logStatusError", "%s: the model has no such variables", function);
-    return fmi3Error;
+    return refuse((Fmi3Inst *)inst, function, "the model has no such variables");
 }
 
 #define BRC_NO_GET(NAME, T)                                                                                      \
@@ -327,25 +292,20 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance inst, fmi3ValueReference dep
 fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *state) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
     if (*state) {
-        if (brc_copy_state((BrcEngine *)*state, c->e)) return engine_error(c, "fmi3GetFMUState");
+        if (brc_copy_state((BrcEngine *)*state, c->e)) return refuse(c, "fmi3GetFMUState", "out of memory");
         return fmi3OK;
     }
     BrcEngine *copy = brc_clone(c->e);
-    if (!copy) {
-        log_msg(c, fmi3Error, "logStatusError", "fmi3GetFMUState: out of memory");
-        return fmi3Error;
-    }
+    if (!copy) return refuse(c, "fmi3GetFMUState", "out of memory");
     *state = copy;
     return fmi3OK;
 }
 
+/* Also into an instance that was never initialised: the state carries the phase. */
 fmi3Status fmi3SetFMUState(fmi3Instance inst, fmi3FMUState state) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    if (!state || brc_copy_state(c->e, (const BrcEngine *)state)) {
-        log_msg(c, fmi3Error, "logStatusError", "fmi3SetFMUState: invalid state");
-        return fmi3Error;
-    }
-    c->signals_valid = 0;
+    if (!state || brc_copy_state(c->e, (const BrcEngine *)state))
+        return refuse(c, "fmi3SetFMUState", "not a state of this FMU");
     return fmi3OK;
 }
 
@@ -367,12 +327,9 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance inst, fmi3FMUState state, siz
 fmi3Status fmi3SerializeFMUState(fmi3Instance inst, fmi3FMUState state, fmi3Byte serialized[], size_t size) {
     const BrcEngine *s = (const BrcEngine *)state;
     size_t n = brc_serialized_size(s);
-    if (size < sizeof(double) * n) {
-        log_msg((Fmi3Inst *)inst, fmi3Error, "logStatusError", "fmi3SerializeFMUState: buffer too small");
-        return fmi3Error;
-    }
+    if (size < sizeof(double) * n) return refuse((Fmi3Inst *)inst, "fmi3SerializeFMUState", "buffer too small");
     double *buf = (double *)malloc(sizeof(double) * n);
-    if (!buf) return fmi3Error;
+    if (!buf) return refuse((Fmi3Inst *)inst, "fmi3SerializeFMUState", "out of memory");
     brc_serialize(s, buf);
     memcpy(serialized, buf, sizeof(double) * n);
     free(buf);
@@ -386,36 +343,41 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance inst, const fmi3Byte serialized[
     if (!s || !buf) {
         brc_free(s);
         free(buf);
-        return fmi3Error;
+        return refuse(c, "fmi3DeserializeFMUState", "out of memory");
     }
     memcpy(buf, serialized, size);
     int rc = brc_deserialize(s, buf, size / sizeof(double));
     free(buf);
     if (rc) {
         brc_free(s);
-        log_msg(c, fmi3Error, "logStatusError", "fmi3DeserializeFMUState: not a state of this FMU");
-        return fmi3Error;
+        return refuse(c, "fmi3DeserializeFMUState", "not a serialized state of this FMU");
     }
     if (*state) brc_free((BrcEngine *)*state);
     *state = s;
     return fmi3OK;
 }
 
-/* ------------------------------------------------------------------ not provided */
+/* ------------------------------------------------------------------ derivatives */
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance inst, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                         const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                         size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
-    (void)nSensitivity;
-    return unsupported(inst, "fmi3GetDirectionalDerivative");
+    Fmi3Inst *c = (Fmi3Inst *)inst;
+    if (brc_directional_derivative(c->e, unknowns, nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity,
+                                   nSensitivity))
+        return report_failure(c, "fmi3GetDirectionalDerivative");
+    return fmi3OK;
 }
+
 fmi3Status fmi3GetAdjointDerivative(fmi3Instance inst, const fmi3ValueReference unknowns[], size_t nUnknowns,
                                     const fmi3ValueReference knowns[], size_t nKnowns, const fmi3Float64 seed[],
                                     size_t nSeed, fmi3Float64 sensitivity[], size_t nSensitivity) {
-    (void)unknowns; (void)nUnknowns; (void)knowns; (void)nKnowns; (void)seed; (void)nSeed; (void)sensitivity;
-    (void)nSensitivity;
-    return unsupported(inst, "fmi3GetAdjointDerivative");
+    Fmi3Inst *c = (Fmi3Inst *)inst;
+    if (brc_adjoint_derivative(c->e, unknowns, nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity, nSensitivity))
+        return report_failure(c, "fmi3GetAdjointDerivative");
+    return fmi3OK;
 }
+
+/* ------------------------------------------------------------------ not provided */
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance inst) { return unsupported(inst, "fmi3EnterConfigurationMode"); }
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance inst) { return unsupported(inst, "fmi3ExitConfigurationMode"); }
 fmi3Status fmi3GetIntervalDecimal(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 intervals[],
@@ -468,15 +430,17 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance inst, fmi3Boolean *discreteStat
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    if (brc_process_due_events(c->e)) return engine_error(c, "fmi3UpdateDiscreteStates");
-    c->signals_valid = 0;
-    *discreteStatesNeedUpdate = fmi3False;
-    *terminateSimulation = fmi3False;
-    *nominalsOfContinuousStatesChanged = fmi3False;
-    *valuesOfContinuousStatesChanged = fmi3False;
-    double next;
-    *nextEventTimeDefined = brc_next_event_time(c->e, &next) ? fmi3True : fmi3False;
-    *nextEventTime = *nextEventTimeDefined ? next : 0.0;
+    BrcEventInfo ev;
+    if (brc_event_update(c->e, &ev)) return engine_error(c, "fmi3UpdateDiscreteStates");
+    if (ev.ticks)
+        log_msg(c, fmi3OK, "logEvents", "fmi3UpdateDiscreteStates: sample tick at t = %.17g s%s", c->e->t,
+                ev.values_changed ? ", the state derivative jumps" : "");
+    *discreteStatesNeedUpdate = ev.discrete_states_need_update ? fmi3True : fmi3False;
+    *terminateSimulation = ev.terminate ? fmi3True : fmi3False;
+    *nominalsOfContinuousStatesChanged = ev.nominals_changed ? fmi3True : fmi3False;
+    *valuesOfContinuousStatesChanged = ev.values_changed ? fmi3True : fmi3False;
+    *nextEventTimeDefined = ev.next_time_defined ? fmi3True : fmi3False;
+    *nextEventTime = ev.next_time_defined ? ev.next_time : 0.0;
     return fmi3OK;
 }
 
@@ -487,62 +451,68 @@ fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance inst) {
 
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance inst, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
-    (void)inst;
+    Fmi3Inst *c = (Fmi3Inst *)inst;
     (void)noSetFMUStatePriorToCurrentPoint;
     *enterEventMode = fmi3False;
     *terminateSimulation = fmi3False;
+    double tick;
+    if (brc_missed_event(c->e, &tick)) {
+        log_msg(c, fmi3Warning, "logStatusWarning", "fmi3CompletedIntegratorStep: the integrator stepped to "
+                "t = %.17g s over the time event at %.17g s (nextEventTime)", c->e->t, tick);
+        return fmi3Warning;
+    }
     return fmi3OK;
 }
 
 fmi3Status fmi3SetTime(fmi3Instance inst, fmi3Float64 time) {
-    Fmi3Inst *c = (Fmi3Inst *)inst;
-    c->e->t = time;
-    c->signals_valid = 0;
+    brc_set_time(((Fmi3Inst *)inst)->e, time);
     return fmi3OK;
+}
+
+static fmi3Status check_states(Fmi3Inst *c, size_t nx, const char *function) {
+    if (nx == (size_t)brc_model.n_xc) return fmi3OK;
+    log_msg(c, fmi3Error, "logStatusError", "%s: expected %d states, got %zu", function, brc_model.n_xc, nx);
+    return fmi3Error;
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance inst, const fmi3Float64 x[], size_t nx) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    if (nx != (size_t)brc_model.n_xc) {
-        log_msg(c, fmi3Error, "logStatusError", "fmi3SetContinuousStates: expected %d states, got %zu",
-                brc_model.n_xc, nx);
-        return fmi3Error;
-    }
-    memcpy(c->e->xc, x, sizeof(double) * nx);
-    c->signals_valid = 0;
+    if (check_states(c, nx, "fmi3SetContinuousStates")) return fmi3Error;
+    brc_set_states(c->e, x);
     return fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance inst, fmi3Float64 derivatives[], size_t nx) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    if (nx != (size_t)brc_model.n_xc) return unsupported(inst, "fmi3GetContinuousStateDerivatives with this size");
+    if (check_states(c, nx, "fmi3GetContinuousStateDerivatives")) return fmi3Error;
     if (brc_derivatives(c->e)) return engine_error(c, "fmi3GetContinuousStateDerivatives");
     memcpy(derivatives, c->e->xdot, sizeof(double) * nx);
     return fmi3OK;
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance inst, fmi3Float64 eventIndicators[], size_t ni) {
-    (void)inst;
-    (void)eventIndicators;
-    return ni == 0 ? fmi3OK : fmi3Error;
+    Fmi3Inst *c = (Fmi3Inst *)inst;
+    if (brc_event_indicators(c->e, eventIndicators, ni)) return report_failure(c, "fmi3GetEventIndicators");
+    return fmi3OK;
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance inst, fmi3Float64 x[], size_t nx) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    if (nx != (size_t)brc_model.n_xc) return fmi3Error;
+    if (check_states(c, nx, "fmi3GetContinuousStates")) return fmi3Error;
     memcpy(x, c->e->xc, sizeof(double) * nx);
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance inst, fmi3Float64 nominals[], size_t nx) {
-    (void)inst;
-    for (size_t i = 0; i < nx; i++) nominals[i] = 1.0;
+    Fmi3Inst *c = (Fmi3Inst *)inst;
+    if (check_states(c, nx, "fmi3GetNominalsOfContinuousStates")) return fmi3Error;
+    if (nx) memcpy(nominals, brc_model.xc_nominal, sizeof(double) * nx);
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance inst, size_t *n) {
     (void)inst;
-    *n = 0;
+    *n = (size_t)brc_model.n_indicators;
     return fmi3OK;
 }
 
@@ -561,20 +531,22 @@ fmi3Status fmi3EnterStepMode(fmi3Instance inst) {
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance inst, const fmi3ValueReference vr[], size_t nvr,
                                     const fmi3Int32 orders[], fmi3Float64 values[], size_t nValues) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
-    if (nValues < nvr) return unsupported(inst, "fmi3GetOutputDerivatives with arrays");
+    long count = brc_value_count(c->e, vr, nvr);
+    if (count < 0 || (size_t)count != nValues) return refuse(c, "fmi3GetOutputDerivatives", "wrong number of values");
     double *rates = (double *)malloc(sizeof(double) * (brc_model.n_sig + 1));
-    if (!rates) return fmi3Error;
+    if (!rates) return refuse(c, "fmi3GetOutputDerivatives", "out of memory");
     if (brc_signal_rates(c->e, rates)) {
         free(rates);
-        return engine_error(c, "fmi3GetOutputDerivatives");
+        return report_failure(c, "fmi3GetOutputDerivatives");
     }
+    size_t k = 0;
     for (size_t i = 0; i < nvr; i++) {
-        const BrcVariable *v = variable(c, vr[i], "fmi3GetOutputDerivatives");
-        if (!v || v->kind != BRC_VAR_OUTPUT || orders[i] != 1) {
+        const BrcVariable *v = &brc_model.vars[vr[i]];
+        if (v->kind != BRC_VAR_OUTPUT || orders[i] != 1) {
             free(rates);
-            return unsupported(inst, "fmi3GetOutputDerivatives other than first derivatives of outputs");
+            return refuse(c, "fmi3GetOutputDerivatives", "only first derivatives of outputs");
         }
-        values[i] = rates[v->index];
+        for (int j = 0; j < v->count; j++) values[k++] = rates[v->index[j]];
     }
     free(rates);
     return fmi3OK;
@@ -584,24 +556,29 @@ fmi3Status fmi3DoStep(fmi3Instance inst, fmi3Float64 currentCommunicationPoint, 
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
                       fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
     Fmi3Inst *c = (Fmi3Inst *)inst;
+    BrcEngine *e = c->e;
     (void)noSetFMUStatePriorToCurrentPoint;
     *eventHandlingNeeded = fmi3False;
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
-    *lastSuccessfulTime = c->e->t;
-    if (c->state != ST_RUNNING) {
-        log_msg(c, fmi3Error, "logStatusError", "fmi3DoStep: the FMU is not initialized");
-        return fmi3Error;
-    }
+    *lastSuccessfulTime = e->t;
+    if (e->phase != BRC_PHASE_RUNNING) return refuse(c, "fmi3DoStep", "the FMU is not initialized");
     if (communicationStepSize < 0) {
         log_msg(c, fmi3Error, "logStatusError", "fmi3DoStep: negative step size %g", communicationStepSize);
         return fmi3Error;
     }
-    double stop = brc_snap_to_tick(c->e, currentCommunicationPoint + communicationStepSize);
-    int rc = brc_advance(c->e, stop);
-    if (!rc && brc_model.eager_events) rc = brc_process_due_events(c->e);
-    *lastSuccessfulTime = c->e->t;
-    c->signals_valid = 0;
+    fmi3Status status = fmi3OK;
+    if (fabs(currentCommunicationPoint - e->t) > 1e-9 * fmax(1.0, fabs(e->t))) {
+        log_msg(c, fmi3Warning, "logStatusWarning", "fmi3DoStep: currentCommunicationPoint %.17g s is not the "
+                "FMU's time %.17g s; stepping from the FMU's time", currentCommunicationPoint, e->t);
+        status = fmi3Warning;
+    }
+    double stop = brc_snap_to_tick(e, currentCommunicationPoint + communicationStepSize);
+    int rc = brc_advance(e, stop);
+    if (!rc && brc_model.eager_events) rc = brc_process_due_events(e);
+    *lastSuccessfulTime = e->t;
     if (rc) return engine_error(c, "fmi3DoStep");
-    return fmi3OK;
+    return status;
 }
+
+#endif /* BRC_UNITY_BUILD */

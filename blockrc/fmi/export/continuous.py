@@ -1,0 +1,50 @@
+"""The diagram's continuous part as the export calls it.
+
+:func:`continuous_part` is the one place in ``blockrc/fmi/export`` that unpacks
+or calls ``FusedSystem.signals_fn`` / ``ode_fn``. Everything the export
+generates from them (the C functions ``signals``, ``ode``, ``signal_rates``,
+``directional``, ``adjoint``, the model structure) uses the argument order
+``(t, xc, xd, held, hist, p, ext)`` of :data:`ARGUMENT_NAMES`, whatever order
+the fused functions take.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+
+from ...simulation.evaluation import FusedSystem
+
+#: Argument names of every generated continuous-part function, in order.
+ARGUMENT_NAMES = ("t", "xc", "xd", "held", "hist", "p", "ext")
+
+
+@dataclass(frozen=True)
+class ContinuousPart:
+    """Symbols of the run-time vectors and the expressions of signals and state derivative."""
+
+    t: Any
+    xc: Any
+    xd: Any
+    held: Any
+    hist: Any
+    p: Any
+    ext: Any
+    signals: Any
+    xdot: Any
+
+    @property
+    def arguments(self) -> list[Any]:
+        """The symbols in the order of :data:`ARGUMENT_NAMES`."""
+        return [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext]
+
+
+def continuous_part(fused: FusedSystem) -> ContinuousPart:
+    """Signals and state derivative of ``fused`` as expressions of fresh symbols."""
+    t, xc, held, hist, p, ext = fused.signals_fn.sx_in()
+    xd = ca.SX.sym("xd", fused.layout.n_xd)
+    signals = fused.signals_fn(t, xc, held, hist, p, ext)
+    xdot = fused.ode_fn(t, xc, held, hist, p, ext)
+    return ContinuousPart(t, xc, xd, held, hist, p, ext, signals, xdot)
