@@ -1,4 +1,5 @@
-"""Shared fixtures of the FMI tests: the small lag FMUs, compiled with gcc once per session."""
+"""Shared fixtures of the FMI tests: the small lag FMUs and the seven exported FMUs of
+``fmus/``, each compiled with gcc once per session."""
 
 from __future__ import annotations
 
@@ -7,6 +8,12 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from blockrc.cli.main import main
+from blockrc.cli.model_file import load_model
+from blockrc.fmi.export import export_fmu
+
+FMU_RECIPES = Path(__file__).resolve().parents[2] / "fmus"
 
 
 def lag_fixtures():
@@ -24,3 +31,42 @@ def lag_fixtures():
 def fmus():
     """{name: path} of the lag FMUs (FMI 2 and 3, ME and CS, and fault variants)."""
     return lag_fixtures().build_lag_fmus()
+
+
+#: name -> (recipe file, FMI version, type)
+EXPORTS = {
+    "arm_me_fmi2": ("arm.py", 2, "me"),
+    "arm_cs_fmi2": ("arm.py", 2, "cs"),
+    "arm_me_fmi3": ("arm.py", 3, "me"),
+    "arm_cs_fmi3": ("arm.py", 3, "cs"),
+    "rc_controller_cs_fmi2": ("rc_controller.py", 2, "cs"),
+    "rc_controller_cs_fmi3": ("rc_controller.py", 3, "cs"),
+    "closed_loop_cs_fmi3": ("closed_loop.py", 3, "cs"),
+}
+
+
+@pytest.fixture(scope="session")
+def exported_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """All seven FMUs, built without the built-in checks (the tests run them).
+
+    ``arm_cs_fmi2`` goes through the ``blockrc export`` command line.
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    out = tmp_path_factory.mktemp("fmus")
+
+    def build(name: str) -> Path:
+        recipe_file, version, kind = EXPORTS[name]
+        path = out / f"{name}.fmu"
+        if name == "arm_cs_fmi2":
+            code = main(["export", str(FMU_RECIPES / recipe_file), "--fmi-version", "2", "--fmi-type", "cs",
+                         "-o", str(path), "--no-validate"])
+            assert code == 0
+        else:
+            model = load_model(FMU_RECIPES / recipe_file)
+            export_fmu(model.build({}), path, version, kind, validate=False, **model.module.FMU_EXPORT)
+        return path
+
+    with ThreadPoolExecutor(max_workers=2) as pool:  # gcc runs in parallel
+        return dict(zip(EXPORTS, pool.map(build, EXPORTS)))
+

@@ -29,47 +29,14 @@ CASE = PaperCase.from_file()
 
 FMU_RECIPES = Path(__file__).resolve().parents[2] / "fmus"
 
-#: name -> (recipe file, FMI version, type)
-EXPORTS = {
-    "arm_me_fmi2": ("arm.py", 2, "me"),
-    "arm_cs_fmi2": ("arm.py", 2, "cs"),
-    "arm_me_fmi3": ("arm.py", 3, "me"),
-    "arm_cs_fmi3": ("arm.py", 3, "cs"),
-    "rc_controller_cs_fmi2": ("rc_controller.py", 2, "cs"),
-    "rc_controller_cs_fmi3": ("rc_controller.py", 3, "cs"),
-    "closed_loop_cs_fmi3": ("closed_loop.py", 3, "cs"),
-}
-
-
-@pytest.fixture(scope="session")
-def exported_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """All seven FMUs, built without the built-in checks (the tests run them).
-
-    ``arm_cs_fmi2`` goes through the ``blockrc export`` command line.
-    """
-    from concurrent.futures import ThreadPoolExecutor
-
-    out = tmp_path_factory.mktemp("fmus")
-
-    def build(name: str) -> Path:
-        recipe_file, version, kind = EXPORTS[name]
-        path = out / f"{name}.fmu"
-        if name == "arm_cs_fmi2":
-            code = main(["export", str(FMU_RECIPES / recipe_file), "--fmi-version", "2", "--fmi-type", "cs",
-                         "-o", str(path), "--no-validate"])
-            assert code == 0
-        else:
-            model = load_model(FMU_RECIPES / recipe_file)
-            export_fmu(model.build({}), path, version, kind, validate=False, **model.module.FMU_EXPORT)
-        return path
-
-    with ThreadPoolExecutor(max_workers=2) as pool:  # gcc runs in parallel
-        return dict(zip(EXPORTS, pool.map(build, EXPORTS)))
+#: The seven FMUs of fmus/ (built once per session by the conftest fixture ``exported_fmus``).
+EXPORT_NAMES = ["arm_me_fmi2", "arm_cs_fmi2", "arm_me_fmi3", "arm_cs_fmi3", "rc_controller_cs_fmi2",
+                "rc_controller_cs_fmi3", "closed_loop_cs_fmi3"]
 
 
 def recipe(name: str):  # noqa: ANN201 - the loaded model file
     """The model file of an export."""
-    return load_model(FMU_RECIPES / EXPORTS[name][0])
+    return load_model(FMU_RECIPES / f"{name.split('_me_')[0].split('_cs_')[0]}.py")
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +45,7 @@ def native_rc_errors() -> np.ndarray:
     return np.array(run.metrics.via_error_per_cycle)
 
 
-@pytest.mark.parametrize("name", list(EXPORTS))
+@pytest.mark.parametrize("name", EXPORT_NAMES)
 def test_fmpy_validate_and_fmu_manipulation_toolbox_are_clean(exported_fmus: dict[str, Path], name: str) -> None:
     path = exported_fmus[name]
     assert validate_fmu(str(path)) == []
@@ -92,9 +59,9 @@ def test_fmpy_validate_and_fmu_manipulation_toolbox_are_clean(exported_fmus: dic
 @pytest.mark.parametrize("name", ["arm_me_fmi2", "arm_me_fmi3", "arm_cs_fmi2", "arm_cs_fmi3"])
 def test_arm_fmu_matches_native_arm_under_the_same_torque(exported_fmus: dict[str, Path], name: str) -> None:
     model = recipe(name)
-    kind = EXPORTS[name][2]
+    kind, version = name.split("_")[1], int(name[-1])
     spec = ValidationSpec(stop_time=2.0, step_size=0.01, me_tolerance=1e-8, cs_tolerance=1e-8)
-    checks = validate_export(exported_fmus[name], model.build({}), EXPORTS[name][1], kind, spec, SimulationOptions())
+    checks = validate_export(exported_fmus[name], model.build({}), version, kind, spec, SimulationOptions())
     assert checks["fmpy_validate"] == "no problems"
     assert checks["max_scaled_error"] <= 1e-8
     if kind == "cs":

@@ -17,6 +17,7 @@ Both are wrapped in ``#ifdef BRC_UNITY_BUILD``: they are compiled through
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from math import gcd
 from typing import Any, Optional
@@ -201,6 +202,16 @@ class GeneratedModel:
     eager_events: bool
 
 
+#: A top-level CasADi helper defined without ``static`` (``casadi_real casadi_sq(casadi_real x) ...``).
+_EXTERN_HELPER = re.compile(r"^((?:const )?(?:casadi_real|casadi_int|int|void)\*? casadi_\w+\()", re.MULTILINE)
+
+
+def _all_static(code: str) -> str:
+    """CasADi's C with every function ``static``: the exported ones through
+    ``CASADI_SYMBOL_EXPORT``, the helpers it writes without a storage class here."""
+    return "#define CASADI_SYMBOL_EXPORT static\n" + _EXTERN_HELPER.sub(r"static \1", code)
+
+
 def _unity_only(text: str, name: str, what: str) -> str:
     return (f"/* {name} -- {what}\n * Compiled only as part of fmu.c (on its own this file is empty). */\n"
             f"#ifdef BRC_UNITY_BUILD\n{text.rstrip()}\n#endif /* BRC_UNITY_BUILD */\n")
@@ -237,8 +248,7 @@ def generate(
     for fn in fns.values():
         cg.add(fn)
     equations = _unity_only(
-        "#define CASADI_SYMBOL_EXPORT static\n"
-        "#if defined(__GNUC__)\n#pragma GCC diagnostic ignored \"-Wunused-function\"\n#endif\n" + cg.dump(),
+        "#if defined(__GNUC__)\n#pragma GCC diagnostic ignored \"-Wunused-function\"\n#endif\n" + _all_static(cg.dump()),
         "model_equations.c", f"CasADi's C code of the equations of {identifier}, all static.")
     history = initial_history(layout, max_interval)
     eager = not events_read_inputs(fns, rate_sets)

@@ -28,12 +28,15 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
-from ...blocks import Integrator
+from ...blocks import Integrator, MovingAverage
 from ...errors import ParameterError
 from ...framework.flat import FlatSystem
 from ...framework.layout import Layout
 from ...framework.quantities import Quantity, StatePart, quantities_of
 from .units import derivative_unit, infer_signal_units
+
+#: Library blocks whose continuous state is one of their outputs (it has that output's unit).
+STATE_IS_OUTPUT: dict[type, str] = {Integrator: "y", MovingAverage: "y"}
 
 #: Kind codes shared with ``c/brc_model.h`` (BrcVarKind).
 KIND_CODES = {"time": 0, "input": 1, "output": 2, "parameter": 3, "state": 4, "derivative": 5}
@@ -307,8 +310,11 @@ def _state_parts(flat: FlatSystem, leaf_index: int, size: int, units: Mapping[in
                 expected=size, found=[(p.name, p.size) for p in parts],
             )
         return parts
-    unit = units.get(leaf.output_signals[0]) if isinstance(leaf.block, Integrator) else None
-    return (StatePart("x", size, Quantity(unit)),)
+    output = STATE_IS_OUTPUT.get(type(leaf.block))
+    if output is None:
+        return (StatePart("x", size, Quantity()),)
+    sid = leaf.output_signals[leaf.block.output_names.index(output)]
+    return (StatePart("x", size, Quantity(units.get(sid), description=f"continuous state (the output {output})")),)
 
 
 def _parse_parameter(flat: FlatSystem, spec: str) -> tuple[int, str]:

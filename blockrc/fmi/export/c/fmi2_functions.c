@@ -20,6 +20,15 @@
 #include "brc_access.h"
 #include "brc_engine.h"
 
+/* Some copies of fmi2Functions.h (FMPy's) ignore FMI2_FUNCTION_PREFIX; the standard's
+   does what this does. The function definitions below then carry the prefix. */
+#ifdef FMI2_FUNCTION_PREFIX
+#undef fmi2FullName
+#define brc_fmi2_paste(a, b) a##b
+#define brc_fmi2_paste_b(a, b) brc_fmi2_paste(a, b)
+#define fmi2FullName(name) brc_fmi2_paste_b(FMI2_FUNCTION_PREFIX, name)
+#endif
+
 #define CO_SIMULATION(c) ((c)->type == fmi2CoSimulation)
 
 typedef struct {
