@@ -510,3 +510,21 @@ def test_quantities_override_bounds_and_nominals(tmp_path: Path) -> None:
         fmu.setReal([v["tau[1]"].valueReference], [11.0])
     assert any("tau[1] = 11 is above its maximum 10" in m for m in messages), messages
     fmu.freeInstance()
+
+
+def test_an_interface_the_fmu_does_not_declare_is_refused(exported_fmus: dict[str, Path]) -> None:
+    from fmpy.fmi2 import FMU2Model
+
+    messages: list[str] = []
+    md = read_model_description(str(exported_fmus["arm_cs_fmi2"]))
+    fmu = FMU2Model(guid=md.guid, unzipDirectory=fmpy.extract(str(exported_fmus["arm_cs_fmi2"])),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
+    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+    from fmpy.logging import addLoggerProxy
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, cat, msg: messages.append(msg.decode()))
+    addLoggerProxy(ctypes.byref(callbacks))
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate(callbacks=callbacks)
+    assert any("fmi2Instantiate: this FMU provides no Model Exchange interface" in m for m in messages), messages

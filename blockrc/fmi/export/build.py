@@ -65,8 +65,10 @@ def unity_source(fmi_version: int) -> str:
         "/* fmu.c -- the one translation unit of this blockrc FMU: compile only this file.\n"
         " * Everything but the FMI functions is static, so the binary exports nothing else\n"
         f" * (FMI{fmi_version}_FUNCTION_PREFIX gives prefixed names for static linking). The\n"
-        " * included files are empty when compiled on their own. */\n"
+        " * included files are empty when compiled on their own. Each FMI version uses part\n"
+        " * of the shared engine only, hence no warnings for unused static functions. */\n"
         "#define BRC_UNITY_BUILD 1\n"
+        "#if defined(__GNUC__)\n#pragma GCC diagnostic ignored \"-Wunused-function\"\n#endif\n"
         f"{includes}\n"
     )
 

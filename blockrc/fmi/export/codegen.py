@@ -247,8 +247,7 @@ def generate(
                                                 "casadi_real": "double", "prefix": f"{prefix}_"})
     for fn in fns.values():
         cg.add(fn)
-    equations = _unity_only(
-        "#if defined(__GNUC__)\n#pragma GCC diagnostic ignored \"-Wunused-function\"\n#endif\n" + _all_static(cg.dump()),
+    equations = _unity_only(_all_static(cg.dump()),
         "model_equations.c", f"CasADi's C code of the equations of {identifier}, all static.")
     history = initial_history(layout, max_interval)
     eager = not events_read_inputs(fns, rate_sets)
