@@ -528,3 +528,46 @@ def test_an_interface_the_fmu_does_not_declare_is_refused(exported_fmus: dict[st
     with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate(callbacks=callbacks)
     assert any("fmi2Instantiate: this FMU provides no Model Exchange interface" in m for m in messages), messages
+
+
+def test_a_matrix_parameter_is_a_row_major_fmi3_array_and_column_major_fmi2_scalars(tmp_path: Path) -> None:
+    from blockrc import DiagramBuilder, Gain
+
+    K = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    b = DiagramBuilder("matrix")
+    gain = b.add(Gain("k", K))
+    b.export_input(gain.input("u"), "u")
+    b.export_output(gain.output("y"), "y")
+    diagram = b.build()
+    u = [0.5, -1.0, 2.0]
+    for version in (2, 3):
+        path = tmp_path / f"matrix_fmi{version}.fmu"
+        export_fmu(diagram, path, version, "cs", parameters=["k.K"], validate=False)
+        md = read_model_description(str(path))
+        params = [v for v in md.modelVariables if v.causality == "parameter"]
+        if version == 3:
+            (k,) = params
+            assert k.name == "K" and k.shape == (2, 3)
+            assert [float(x) for x in k.start.split()] == list(K.reshape(-1))  # row-major
+        else:
+            assert [v.name for v in params] == ["K[1,1]", "K[2,1]", "K[1,2]", "K[2,2]", "K[1,3]", "K[2,3]"]
+        fmu, md, v3 = _cs_instance(path, initialize=False)
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        K2 = K * np.array([[1.0], [10.0]])  # set a new matrix, then y = K2 u
+        if v3:
+            fmu.setFloat64([vr["K"]], list(K2.reshape(-1)))
+        else:
+            fmu.setReal([vr[f"K[{i + 1},{j + 1}]"] for j in range(3) for i in range(2)], list(K2.T.reshape(-1)))
+        if v3:
+            fmu.enterInitializationMode(startTime=0.0)
+            fmu.exitInitializationMode()
+            fmu.setFloat64([vr["u"]], u)
+            y = fmu.getFloat64([vr["y"]], 2)
+        else:
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            fmu.setReal([vr[f"u[{i}]"] for i in (1, 2, 3)], u)
+            y = fmu.getReal([vr["y[1]"], vr["y[2]"]])
+        assert np.allclose(y, K2 @ u, rtol=1e-15)
+        fmu.freeInstance()

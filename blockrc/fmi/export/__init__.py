@@ -1,4 +1,4 @@
-"""Export of blockrc diagrams as FMUs (FMI 2.0 / 3.0, Model Exchange / Co-Simulation).
+"""Export of blockrc diagrams as FMUs (FMI 2.0 / 3.0, Model Exchange, Co-Simulation or both).
 
 See ``docs/fmi-export.md``. The public entry point is :func:`export_fmu`.
 """
