@@ -275,21 +275,13 @@ def build_variables(
 
 
 def _signal_quantity(flat: FlatSystem, sid: int, units: Mapping[int, str], explicit: Optional[Quantity]) -> Quantity:
-    """What the blocks at either end of a signal declare, the inferred unit, the export's override."""
-    declared = Quantity()
+    """The inferred unit, with the bounds and description the first block at either
+    end of the signal declares (its source first), and the export's override."""
     sig = flat.signals[sid]
-    ends = []
-    if sig.leaf >= 0:
-        ends.append((flat.leaves[sig.leaf].block, flat.leaves[sig.leaf].block.outputs[sig.port].name))
-    for leaf in flat.leaves:
-        for port, s in zip(leaf.block.inputs, leaf.input_signals):
-            if s == sid:
-                ends.append((leaf.block, port.name))
-    for block, port in ends:
-        q = quantities_of(block).ports.get(port)
-        if q is not None:
-            declared = q.merged(declared) if declared.unit else declared.merged(q)
-            break
+    ends = [(flat.leaves[sig.leaf].block, flat.leaves[sig.leaf].block.outputs[sig.port].name)] if sig.leaf >= 0 else []
+    ends += [(leaf.block, port.name) for leaf in flat.leaves
+             for port, s in zip(leaf.block.inputs, leaf.input_signals) if s == sid]
+    declared = next((q for q in (quantities_of(b).ports.get(port) for b, port in ends) if q is not None), Quantity())
     q = Quantity(units.get(sid), declared.min, declared.max, declared.nominal, declared.description)
     return q.merged(explicit) if explicit is not None else q
 
