@@ -1,7 +1,8 @@
 """The diagram's continuous part as the export calls it.
 
-:func:`continuous_part` is the one place in ``blockrc/fmi/export`` that unpacks
-or calls ``FusedSystem.signals_fn`` / ``ode_fn``. Everything the export
+:func:`continuous_part` (and :func:`fingerprint`) are the one place in
+``blockrc/fmi/export`` that unpacks, calls or reads ``FusedSystem.signals_fn`` /
+``ode_fn``. Everything the export
 generates from them (the C functions ``signals``, ``ode``, ``signal_rates``,
 ``directional``, ``adjoint``, the model structure) uses the argument order
 ``(t, xc, xd, held, hist, p, ext)`` of :data:`ARGUMENT_NAMES`, whatever order
@@ -48,3 +49,8 @@ def continuous_part(fused: FusedSystem) -> ContinuousPart:
     signals = fused.signals_fn(t, xc, held, hist, p, ext)
     xdot = fused.ode_fn(t, xc, held, hist, p, ext)
     return ContinuousPart(t, xc, xd, held, hist, p, ext, signals, xdot)
+
+
+def fingerprint(fused: FusedSystem) -> str:
+    """Serialized signals and ode functions (for the instantiation token)."""
+    return fused.signals_fn.serialize() + fused.ode_fn.serialize()

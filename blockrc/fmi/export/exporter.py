@@ -18,7 +18,7 @@ from ...simulation.evaluation import FusedSystem
 from ...simulation.options import SimulationOptions
 from .build import compile_binary, write_tree, zip_tree
 from .codegen import SolverSettings, dependencies, generate, start_values
-from .continuous import continuous_part
+from .continuous import continuous_part, fingerprint
 from .model_description import DescriptionInfo, build_description, model_description
 from .validation import ValidationSpec, validate_export
 from .variables import FmuVariables, build_variables
@@ -190,7 +190,7 @@ def export_fmu(
                                 _quantities(units, quantities), values.xc, values.p)
     delays = [slot.spec.delay_s for slot in layout.delays]
     max_interval = options.max_interval_s or min(delays + [1.0])
-    token = _token(name, fmi_version, fmi_type, variables, fused.signals_fn.serialize() + fused.ode_fn.serialize())
+    token = _token(name, fmi_version, fmi_type, variables, fingerprint(fused))
     gen = generate(identifier, token, flat, layout, fused, variables, values, solver, max_interval,
                    output_derivatives, interfaces)
     deps = dependencies(fused, layout, variables, with_states)
