@@ -21,6 +21,7 @@ from ..framework.diagram import Diagram
 from .engines import CompiledEngine
 from .options import SimulationOptions
 from .result import SimulationResult
+from .interrupts import InterruptGuard
 from .simulator import Simulator, check_time
 
 
@@ -72,8 +73,11 @@ def simulate_batch(
     for sim in sims:
         sim.initialize()
     index = 0
+    guard = InterruptGuard()
     try:
+        guard.__enter__()
         while True:
+            guard.check()
             spans = []
             for index, sim in enumerate(sims):
                 spans.append(sim.next_interval(stop))
@@ -97,6 +101,7 @@ def simulate_batch(
         exc.partial_result = [sim.result for sim in sims]  # type: ignore[union-attr]
         raise
     finally:
+        guard.__exit__(None, None, None)
         for sim in sims:
             sim.close()
     return [sim.result for sim in sims]

@@ -45,6 +45,7 @@ from .engines import CompiledEngine, InterpretedEngine, IntervalData
 from .evaluation import FusedSystem, NumericSystem
 from .event_record import Event
 from .history import HistoryTrack, fit
+from .interrupts import InterruptGuard
 from .options import SimulationOptions
 from .result import SimulationResult
 from .run_state import RunState
@@ -200,11 +201,19 @@ class Simulator:
         if self._closed:
             raise SimulationError("the run was closed", hint="start a new Simulator")
         if self.options.method == "rk4":
-            return self._advance_unrolled(stop)
+            try:
+                with InterruptGuard():
+                    return self._advance_unrolled(stop)
+            except (SimulationError, KeyboardInterrupt) as exc:
+                exc.partial_result = self.result  # type: ignore[union-attr]
+                self.close()
+                raise
         try:
-            self.initialize()
-            while (span := self.next_interval(stop)) is not None:
-                self.backend.interval(*span)
+            with InterruptGuard() as guard:
+                self.initialize()
+                while (span := self.next_interval(stop)) is not None:
+                    guard.check()
+                    self.backend.interval(*span)
         except (SimulationError, KeyboardInterrupt) as exc:
             exc.partial_result = self.result  # type: ignore[union-attr]
             self.close()
