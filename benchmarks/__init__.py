@@ -1,4 +1,4 @@
-"""blockrc's benchmarks (issue 6); not part of the test suite.
+"""blockrc's benchmarks; not part of the test suite.
 
 ``python -m benchmarks`` (or ``blockrc bench``) times the case file's RC run
 (``shared/cases/paper-arm.md``: nominal model, 10 cycles = 45 s, PD law inside the

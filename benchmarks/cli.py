@@ -23,7 +23,7 @@ RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 
 def build_parser(prog: str = "python -m benchmarks") -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog=prog, description="blockrc benchmarks (issue 6): speed against peers and scaling.")
+    parser = argparse.ArgumentParser(prog=prog, description="blockrc benchmarks: speed against peers and scaling.")
     add_arguments(parser)
     return parser
 

@@ -1,4 +1,5 @@
-# The seven FMUs of issue 4, each exported and checked by `blockrc export`.
+# The paper's seven FMUs (the arm, the RC controller and the closed loop), each
+# exported and checked by `blockrc export`.
 # make            -> all seven;  make clean -> remove them.
 BLOCKRC ?= blockrc
 

@@ -56,7 +56,7 @@ def summary_table(cases: Sequence[dict[str, Any]]) -> str:
 
 
 def acceptance_checks(cases: Sequence[dict[str, Any]], case: PaperCase) -> list[tuple[str, bool, str]]:
-    """The issue's checks on the table of cases: (what, passed, measured)."""
+    """The reproduction checks on the table of cases: (what, passed, measured)."""
     checks = []
     nominal = [c for c in cases if c["scheme"] == "rc" and float(c["gamma"]) == 0.0]
     if nominal:
@@ -100,7 +100,7 @@ def write_report(
         summary_table(results.cases),
         "```",
         "",
-        "## Checks (issue 3)",
+        "## Reproduction checks",
         "",
         "| check | result | measured |",
         "|---|---|---|",

@@ -27,7 +27,7 @@ from .report import write_report
 from .runs import PAPER_OPTIONS, run_case
 from .sweep import Runner, aggregate_sweep, fig9_cells, run_cells, sequential_runner
 
-#: Uncertainty levels and seeds of the table of cases (issue 3).
+#: Uncertainty levels and seeds of the table of cases.
 CASE_GAMMAS = (0.0, 0.1, 0.5)
 CASE_SEEDS = (0, 1, 2, 3, 4)
 #: The runs drawn in Fig. 5-8: (small, large) uncertainty, and the seed.
@@ -35,7 +35,7 @@ FIGURE_GAMMAS = (0.1, 0.5)
 FIGURE_SEED = 0
 #: Default output folder.
 DEFAULT_OUT = Path("results") / "paper"
-#: Keys of a case entry in results.json, in the issue's order.
+#: Keys of a case entry in results.json, in the documented order (docs/paper.md).
 CASE_KEYS = ("scheme", "gamma", "seed", "T", "max_error", "via_error", "via_error_per_cycle")
 SWEEP_KEYS = ("scheme", "gamma", "T", "max_error", "via_error")
 
@@ -109,7 +109,7 @@ def reproduce(
     progress : bool
         Progress bars of the default runner.
     gammas, seeds : sequence
-        The table of cases (default: the issue's gamma 0, 0.1, 0.5 and seeds 0-4).
+        The table of cases (default: gamma 0, 0.1, 0.5 and seeds 0-4).
         The sweep's grid is the case's (``sweep_gamma``, ``sweep_T``, ``sweep_draws``).
 
     Returns

@@ -12,7 +12,7 @@ from .metrics import CaseMetrics, measure
 
 #: Integrator tolerances of the paper's runs. With the library default (rtol 1e-8)
 #: the nominal RC via-point error stalls near 4e-8 at cycle 10; at these it reaches
-#: about 2e-9, well inside the issue's 1e-7, for the same run time.
+#: about 2e-9, well inside the 1e-7 rad the reproduction checks ask for, for the same run time.
 PAPER_OPTIONS = SimulationOptions(rtol=1e-10, atol=1e-12)
 #: The whole run compiled to C (fixed-step RK4, 4 ms): about 1e-9 rad from PAPER_OPTIONS on
 #: the case file's runs, and ten times faster once compiled (compiled once per knot span and

@@ -27,7 +27,7 @@ def fed_loop(case, law, plant=None):
 
 @pytest.mark.parametrize("law", ["pd", "pid"])
 def test_frictionless_arm_with_the_exact_model_tracks_the_reference_to_1e9(law):
-    """Issue 3 acceptance: exact linearization, 10 cycles, error < 1e-9 rad."""
+    """Reproduction: exact linearization, 10 cycles, error < 1e-9 rad."""
     case = PaperCase.from_file().without_friction()
     stop = case.cycles * case.period_s
     result = simulate(fed_loop(case, law), stop, options=PAPER_OPTIONS)

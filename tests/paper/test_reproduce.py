@@ -1,4 +1,4 @@
-"""``blockrc paper``: results.json in the issue's format, figures, report, the command."""
+"""``blockrc paper``: results.json in the documented format, figures, report, the command."""
 
 import json
 
@@ -34,7 +34,7 @@ def test_reproduce_with_a_small_sweep_writes_every_artefact(tmp_path):
 
 
 def test_blockrc_paper_quick_runs_the_table_of_cases(tmp_path, capsys):
-    """Issue 3 acceptance: `blockrc paper --quick` (30 runs, no sweep)."""
+    """Reproduction: `blockrc paper --quick` (30 runs, no sweep)."""
     assert main(["paper", "--quick", "--no-progress", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "PID max err" in out and "FAIL" not in out and out.count("pass ") == 3

@@ -66,7 +66,7 @@ def test_truncated_fir_error_is_learnt_away_on_the_discretised_generator():
 
 @pytest.mark.parametrize("shift", [1, -1])
 def test_shifting_the_correction_by_one_via_point_diverges(shift):
-    """Issue 3 acceptance: the delays are right, not tuned -- one via-point off and the loop grows."""
+    """Reproduction: the delays are right, not tuned -- one via-point off and the loop grows."""
     case = PaperCase.from_file()
     aligned, _ = run_case(case, "rc", 0.0, 0)
     shifted, _ = run_case(case, "rc", 0.0, 0, correction_shift=shift)
