@@ -14,7 +14,7 @@ from ..splines import cyclic_control_points, fir_control_points, via_point_lag
 
 @dataclass(frozen=True)
 class PaperCase:
-    """The reference case of ``shared/cases/paper-arm.md``.
+    """The paper's reference case (docs/paper.md, "The case"), from the packaged case file.
 
     Attributes
     ----------

@@ -17,7 +17,7 @@ def load_case() -> dict[str, Any]:
     dict
         A fresh copy of ``blockrc/robots/data/paper-arm.json`` (plant
         parameters, controller gains, reference via-points, run settings);
-        the same numbers as ``shared/cases/paper-arm.md``.
+        the numbers of docs/paper.md, "The case".
     """
     text = resources.files("blockrc.robots").joinpath("data", CASE_FILE).read_text(encoding="utf-8")
     return json.loads(text)

@@ -36,7 +36,8 @@ from blockrc.robots import (
 from blockrc.splines import cyclic_control_points, periodic_bspline
 from blockrc.symbolic import linearizing_controller, relative_degree, tracking_coefficients
 
-SHARED_CASE = Path(__file__).resolve().parents[2] / ".." / "shared" / "cases" / "paper-arm.json"
+#: The project's outside copy of the case, beside the clone (CI lays one there; a user's clone has none).
+SHARED_CASE = Path(__file__).resolve().parents[2].parent / "shared" / "cases" / "paper-arm.json"
 PLANT = ArmParameters.from_case()
 ANGLE = st.floats(-2 * np.pi, 2 * np.pi, allow_nan=False)
 RATE = st.floats(-10.0, 10.0, allow_nan=False)
@@ -57,9 +58,13 @@ def test_packaged_case_has_the_table_1_values():
     assert load_case()["plant"]["g0"] == 9.81
 
 
-def test_packaged_case_equals_the_shared_case_file():
-    if not SHARED_CASE.exists():
-        pytest.skip(f"{SHARED_CASE} is not present")
+@pytest.mark.skipif(
+    not SHARED_CASE.exists(),
+    reason="runs only where the project's outside copy of the case file exists (../shared/cases/paper-arm.json "
+    "beside the clone, as in CI); a clone has none and needs none: the packaged case is checked above",
+)
+def test_packaged_case_equals_the_outside_copy_where_there_is_one():
+    """A check of the packaging, run only when the outside copy is there (CI has it)."""
     assert load_case() == json.loads(SHARED_CASE.read_text(encoding="utf-8"))
 
 
