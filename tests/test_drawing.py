@@ -33,6 +33,7 @@ def nested_diagram():
     return b.build()
 
 
+@pytest.mark.needs_program("dot")
 def test_svg_shows_every_leaf_and_the_subsystem_cluster(tmp_path):
     path = render(nested_diagram(), tmp_path / "top.svg")
     svg = path.read_text()
@@ -98,7 +99,11 @@ def test_timing_labels():
     assert timing_label(Gain("g", 1.0)) == "inherited"
 
 
-@pytest.mark.parametrize("suffix, magic", [(".png", b"\x89PNG\r\n\x1a\n"), (".pdf", b"%PDF"), (".dot", b"digraph top")])
+@pytest.mark.parametrize("suffix, magic", [
+    pytest.param(".png", b"\x89PNG\r\n\x1a\n", marks=pytest.mark.needs_program("dot")),
+    pytest.param(".pdf", b"%PDF", marks=pytest.mark.needs_program("dot")),
+    (".dot", b"digraph top"),
+])
 def test_format_follows_the_suffix(tmp_path, suffix, magic):
     path = render(nested_diagram(), tmp_path / "sub" / f"drawing{suffix}")
     assert path.read_bytes().startswith(magic)

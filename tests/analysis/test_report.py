@@ -29,7 +29,7 @@ def test_report_is_self_contained(report):
         assert needle in text, needle
 
 
-@pytest.mark.skipif(CHROMIUM is None or DRIVER is None, reason="needs Debian's chromium and chromium-driver")
+@pytest.mark.needs_program("chromium")
 def test_report_renders_in_headless_chromium_with_visible_figures(report, tmp_path):
     from PIL import Image
     from selenium import webdriver

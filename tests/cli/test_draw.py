@@ -2,7 +2,11 @@
 
 from pathlib import Path
 
+import pytest
+
 from blockrc.cli.main import main
+
+pytestmark = pytest.mark.needs_program("dot")
 
 DEMO = Path(__file__).resolve().parents[2] / "models" / "demo_multirate.py"
 

@@ -84,9 +84,16 @@ def test_fig4_exact_model_on_the_frictionless_arm_tracks_to_1e9():
 
 
 @pytest.mark.parametrize("name", FIGURE_MODELS)
-def test_blockrc_simulate_and_draw_run_each_model(name, tmp_path, capsys):
+def test_blockrc_simulate_runs_each_model(name, tmp_path, capsys):
     path = str(MODELS / f"{name}.py")
     assert main(["simulate", path, "--stop-time", "1", "--out", str(tmp_path), "--no-progress"]) == 0
-    assert main(["draw", path, "-o", str(tmp_path / "d.svg")]) == 0
-    assert (tmp_path / "results.csv").exists() and (tmp_path / "d.svg").read_text().startswith("<?xml")
+    assert (tmp_path / "results.csv").exists() and (tmp_path / "plot.png").exists()
+    capsys.readouterr()
+
+
+@pytest.mark.needs_program("dot")
+@pytest.mark.parametrize("name", FIGURE_MODELS)
+def test_blockrc_draw_draws_each_model(name, tmp_path, capsys):
+    assert main(["draw", str(MODELS / f"{name}.py"), "-o", str(tmp_path / "d.svg")]) == 0
+    assert (tmp_path / "d.svg").read_text().startswith("<?xml")
     capsys.readouterr()
