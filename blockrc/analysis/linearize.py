@@ -30,13 +30,16 @@ Two kinds of diagram are supported:
   ``StateSpace`` with ``dt = period``. States that influence neither the next
   state nor an output (held values that every hit overwrites) are removed.
 
-Not supported (a :class:`~blockrc.errors.DiagramError` says so): hybrid
-diagrams (continuous states *and* periodic blocks: their lifted map needs the
-integrator's sensitivities over each interval), diagrams with delayed inputs
-(transport delays, moving averages: infinite-dimensional), and non-symbolic
-blocks. Inputs of a discrete diagram that change inside a hyperperiod are not
-modelled (they are held). The operating-point values of held outputs are the
-outputs the periodic blocks compute at ``t0`` from the context's states (they
+* **Sampled-data** (continuous states and periodic blocks, delayed reads of
+  whole base periods): the exact discrete equivalent at the base period, lifted
+  over the hyperperiod like a discrete diagram (:mod:`.sampled_data`).
+
+Not supported (a :class:`~blockrc.errors.DiagramError` says so): continuous
+diagrams with delayed inputs (no base period to discretise at), delays that are
+not whole base periods or whose history never ends, and non-symbolic blocks.
+Inputs of a discrete or sampled-data diagram that change inside a hyperperiod
+are not modelled (they are held). The operating-point values of held outputs are
+the outputs the periodic blocks compute at ``t0`` from the context's states (they
 matter only for blocks that do not hit at ``t0`` and are nonlinear).
 """
 
@@ -55,6 +58,8 @@ from ..framework.diagram import Diagram
 from ..framework.layout import Layout
 from ..framework.sample_time import to_fraction
 from ..simulation.evaluation import FusedSystem
+from .fused_calls import continuous_part, sample_instant
+from .sampled_data import discretize
 
 
 def _operating_vectors(
@@ -117,12 +122,12 @@ def _check_supported(diagram: Diagram) -> None:
             hint="write the block with CasADi operations (symbolic=True)",
         )
     delayed = [leaf.path for leaf in flat.leaves if leaf.block.delayed_inputs]
-    if delayed:
+    if delayed and not flat.rates:
         raise DiagramError(
-            "linearisation of diagrams with delayed inputs is not supported", block=delayed[0],
-            found=f"delayed inputs in {delayed[:5]}",
-            hint="transport delays and moving averages are infinite-dimensional; discretise them "
-            "(e.g. blockrc.analysis.spline_plant for the B-spline generator)",
+            "linearisation of a continuous diagram with delayed inputs is not supported", block=delayed[0],
+            found=f"delayed inputs in {delayed[:5]}, no periodic block",
+            hint="transport delays and moving averages are infinite-dimensional; in a sampled-data diagram whose "
+            "delays are whole sample periods they are linearised exactly",
         )
 
 
@@ -166,14 +171,10 @@ def linearize(
     in_names, out_names, out_slices = _io(diagram, layout)
     if not flat.rates:
         return _continuous(fused, layout, float(time_s), xc, p, ext, in_names, out_names, out_slices, diagram.name)
-    if layout.nx:
-        cont = [leaf.path for leaf in flat.leaves if layout.xc[leaf.index].stop > layout.xc[leaf.index].start]
-        raise DiagramError(
-            "linearisation of hybrid diagrams (continuous states and periodic blocks) is not supported",
-            block=diagram.name, found=f"continuous states in {cont[:5]}, {len(flat.rates)} periodic rate(s)",
-            hint="linearise the continuous part and discretise it with control.c2d, or use the lifted "
-            "cycle map of blockrc.analysis.lifted_map for the paper's arm loop",
-        )
+    if layout.nx or layout.delays:
+        start = (context or diagram.create_context()).time
+        return _sampled_data(diagram, fused, layout, float(time_s), float(start), xc, xd, p, ext, in_names, out_names,
+                             out_slices)
     return _discrete(diagram, fused, layout, float(time_s), xd, p, ext, in_names, out_names, out_slices)
 
 
@@ -183,19 +184,14 @@ def _continuous(
 ) -> control.StateSpace:
     held = np.zeros(layout.n_held)
     hist = np.zeros(layout.n_history)
-    f = fused.ode_fn(fused.t, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
-    sig = fused.signals_fn(fused.t, fused.xc, fused.held, fused.hist, fused.p, fused.ext)
+    f, sig = continuous_part(fused, fused.t, fused.xc, fused.xd, fused.held, fused.hist, fused.p, fused.ext)
     y = ca.vertcat(*[sig[sl.start : sl.stop] for sl in out_slices]) if out_slices else ca.SX.zeros(0, 1)
     jac = ca.Function(
         "linearize_continuous", [fused.t, fused.xc, fused.held, fused.hist, fused.p, fused.ext],
         [ca.jacobian(f, fused.xc), ca.jacobian(f, fused.ext), ca.jacobian(y, fused.xc), ca.jacobian(y, fused.ext)],
     )
     a, b, c, d = (np.asarray(m, dtype=float) for m in jac(t0, xc, held, hist, p, ext))
-    state_names = [f"x{i}" for i in range(layout.nx)]
-    for leaf in fused.flat.leaves:
-        sl = layout.xc[leaf.index]
-        for j, i in enumerate(range(sl.start, sl.stop)):
-            state_names[i] = f"{leaf.path}[{j}]" if sl.stop - sl.start > 1 else leaf.path
+    state_names = _continuous_state_names(fused.flat, layout)
     return control.ss(
         a.reshape(layout.nx, layout.nx), b.reshape(layout.nx, len(in_names)), c.reshape(len(out_names), layout.nx),
         d.reshape(len(out_names), len(in_names)), inputs=in_names or None, outputs=out_names or None,
@@ -226,7 +222,7 @@ def _discrete(
         hitting = frozenset(r for r in range(len(flat.rates)) if clock.hits(r, k))
         if not hitting:
             continue
-        sig, z_xd, z_held = fused.event_fn(hitting)(clock.to_time(k), xc, z_xd, z_held, hist, p, u)
+        sig, z_xd, z_held = sample_instant(fused, hitting, clock.to_time(k), xc, z_xd, z_held, hist, p, u)
         outputs += [sig[sl.start : sl.stop] for sl in out_slices]
         hit = len(names) // max(len(out_names), 1)
         names += [f"{n}@{hit}" for n in out_names] if len(flat.rates) > 1 else out_names
@@ -257,17 +253,52 @@ def _initial_held(
         return np.zeros(0)
     flat = diagram.flat
     hitting = frozenset(range(len(flat.rates)))
-    _, _, held = fused.event_fn(hitting)(flat.clock.to_time(k0), np.zeros(0), xd0, np.zeros(layout.n_held),
-                                          np.zeros(layout.n_history), p, ext)
+    _, _, held = sample_instant(fused, hitting, flat.clock.to_time(k0), np.zeros(0), xd0, np.zeros(layout.n_held),
+                                np.zeros(layout.n_history), p, ext)
     return np.asarray(held, dtype=float).reshape(-1)
 
 
-def _discrete_state_names(flat: Any, layout: Layout) -> list[str]:
+def _sampled_data(
+    diagram: Diagram, fused: FusedSystem, layout: Layout, t0: float, start_s: float, xc0: np.ndarray, xd0: np.ndarray,
+    p: np.ndarray, ext: np.ndarray, in_names: list[str], out_names: list[str], out_slices: list[slice],
+) -> control.StateSpace:
+    flat = diagram.flat
+    eq = discretize(
+        fused, layout, t0, xc0, xd0, p, ext, out_slices, out_names, _continuous_state_names(flat, layout),
+        _xd_names(flat, layout), _held_names(flat, layout), start_s=start_s,
+    )
+    nz, nu = eq.a.shape[0], layout.n_external
+    return control.ss(
+        eq.a, eq.b.reshape(nz, nu), eq.c.reshape(len(eq.output_names), nz), eq.d.reshape(len(eq.output_names), nu),
+        eq.dt, inputs=in_names or None, outputs=eq.output_names or None, states=eq.state_names or None,
+        name=f"{diagram.name}_linear",
+    )
+
+
+def _continuous_state_names(flat: Any, layout: Layout) -> list[str]:
+    names = [f"x{i}" for i in range(layout.nx)]
+    for leaf in flat.leaves:
+        sl = layout.xc[leaf.index]
+        for j, i in enumerate(range(sl.start, sl.stop)):
+            names[i] = f"{leaf.path}[{j}]" if sl.stop - sl.start > 1 else leaf.path
+    return names
+
+
+def _xd_names(flat: Any, layout: Layout) -> list[str]:
     names = []
     for leaf in flat.leaves:
         sl = layout.xd[leaf.index]
         names += [f"{leaf.path}:xd[{j}]" for j in range(sl.stop - sl.start)]
+    return names
+
+
+def _held_names(flat: Any, layout: Layout) -> list[str]:
+    names = []
     for sid in layout.held_signals:
         sl = layout.held[sid]
         names += [f"{flat.signals[sid].name.replace('.', ':')}:held[{j}]" for j in range(sl.stop - sl.start)]
     return names
+
+
+def _discrete_state_names(flat: Any, layout: Layout) -> list[str]:
+    return _xd_names(flat, layout) + _held_names(flat, layout)

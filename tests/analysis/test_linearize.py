@@ -1,5 +1,8 @@
 """Linearisation of diagrams into python-control systems, against known systems."""
 
+import importlib.util
+from pathlib import Path
+
 import control
 import numpy as np
 import pytest
@@ -7,10 +10,32 @@ import pytest
 from blockrc import DiagramBuilder, Integrator
 from blockrc.analysis import LoopFunction, linearize
 from blockrc.analysis import spline_plant
-from blockrc.blocks import FIR, DiscreteTransferFunction, Gain, MovingAverage, Sum, UnitDelay, ZeroOrderHold
+from blockrc.analysis.loop_opening import open_loop_at
+from blockrc.blocks import (
+    FIR,
+    DiscreteStateSpace,
+    DiscreteTransferFunction,
+    Gain,
+    MovingAverage,
+    StateSpace,
+    Sum,
+    TransferFunction,
+    TransportDelay,
+    UnitDelay,
+    ZeroOrderHold,
+)
 from blockrc.errors import DiagramError, ParameterError
 from blockrc.robots import ArmParameters, forward_dynamics
 from blockrc.robots.blocks import TwoLinkArm
+
+MODELS = Path(__file__).resolve().parents[2] / "models"
+
+
+def load_model(name: str):
+    spec = importlib.util.spec_from_file_location(name, MODELS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def mass_spring_damper(c: float = 0.5, k: float = 4.0):
@@ -111,22 +136,144 @@ def test_multirate_discrete_diagram_is_lifted_over_the_hyperperiod():
     assert np.allclose(sys.C, [[0, 1], [0, 1]]) and np.allclose(sys.D, 0)
 
 
-def test_hybrid_and_delayed_diagrams_are_refused_with_the_reason():
-    b = DiagramBuilder("hybrid")
-    x = b.add(Integrator("x"))
-    zoh = b.add(ZeroOrderHold("zoh", 0.1))
-    b.connect(zoh.output("y"), x.input("u"))
+def plant_behind_a_hold(period_s: float):
+    """u -> ZOH -> a continuous second-order plant (StateSpace with feedthrough) -> y."""
+    a = [[0.0, 1.0], [-4.0, -0.6]]
+    b_, c, d = [[0.0], [2.0]], [[1.0, 0.3]], [[0.1]]
+    b = DiagramBuilder("held_plant")
+    zoh = b.add(ZeroOrderHold("zoh", period_s, width=1))
+    plant = b.add(StateSpace("plant", a, b_, c, d))
+    b.connect(zoh.output("y"), plant.input("u"))
     b.export_input(zoh.input("u"), "u")
-    b.export_output(x.output("y"), "y")
-    with pytest.raises(DiagramError, match="hybrid"):
-        linearize(b.build())
+    b.export_output(plant.output("y"), "y")
+    return b.build(), control.ss(a, b_, c, d)
+
+
+def test_plant_behind_a_hold_is_control_c2d_to_1e10():
+    diagram, plant = plant_behind_a_hold(0.1)
+    sys = linearize(diagram)
+    expected = control.c2d(plant, 0.1, method="zoh")
+    assert sys.dt == pytest.approx(0.1) and sys.nstates == 2 and sys.state_labels[0] == "held_plant/plant[0]"
+    for got, want in ((sys.A, expected.A), (sys.B, expected.B), (sys.C, expected.C), (sys.D, expected.D)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-10)
+
+
+def test_sampled_data_pi_loop_matches_c2d_and_python_control_feedback():
+    T = 0.1
+    b = DiagramBuilder("sampled_pi")
+    error = b.add(Sum("error", "+-", width=1))
+    sampler = b.add(ZeroOrderHold("sampler", T))
+    pi = b.add(DiscreteStateSpace("pi", 1.0, T, 2.0, 0.5 + 2.0 * T, period_s=T))
+    plant = b.add(TransferFunction("plant", [2.0], [0.5, 1.0]))
+    b.connect(error.output("y"), sampler.input("u"))
+    b.connect(sampler.output("y"), pi.input("u"))
+    b.connect(pi.output("y"), plant.input("u"))
+    b.connect(plant.output("y"), error.input("u1"))
+    b.export_input(error.input("u0"), "r")
+    b.export_output(plant.output("y"), "y")
+    sys = linearize(b.build())
+    # the controller output is held from the hit at t_k: y_k = P(z) u_k with u_k = PI(z) (r_k - y_k)
+    controller = control.ss(1.0, T, 2.0, 0.5 + 2.0 * T, T)
+    expected = control.feedback(control.c2d(control.tf([2.0], [0.5, 1.0]), T) * controller, 1)
+    w = np.linspace(0.01, np.pi / T, 60)
+    got = np.ravel(control.frequency_response(sys, w).complex)
+    want = np.ravel(control.frequency_response(expected, w).complex)
+    assert np.max(np.abs(got - want)) < 1e-10
+    np.testing.assert_allclose(np.sort_complex(control.poles(sys)), np.sort_complex(control.poles(expected)), atol=1e-10)
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3, 5])
+def test_moving_averages_behind_a_hold_are_the_spline_plant(degree):
+    """Delays of one period are states: ZOH + d moving averages is Z{H0 M^d} of eq. (12)."""
+    T = 0.5
+    b = DiagramBuilder("generator")
+    source = b.add(ZeroOrderHold("zoh", T, width=1)).output("y")
+    for i in range(degree):
+        ma = b.add(MovingAverage(f"ma{i}", T))
+        b.connect(source, ma.input("u"))
+        source = ma.output("y")
+    b.export_input("zoh.u", "u")
+    b.export_output(source, "y")
+    sys = linearize(b.build())
+    w = np.linspace(0.01, np.pi / T, 50)
+    got = np.ravel(control.frequency_response(sys, w).complex)
+    want = np.ravel(control.frequency_response(spline_plant.transfer_function(degree, T), w).complex)
+    assert np.max(np.abs(got - want)) < 1e-12
+    assert degree == 1 or any(name.endswith("@-1") for name in sys.state_labels)  # the moving averages' past
+
+
+def test_paper_arm_loop_fed_with_control_points_is_the_spline_plant_exactly():
+    """Fig. 4 with the exact model: the arm follows the generator, so p -> q at the knots is P(z)."""
+    diagram = load_model("fig4_arm_inverse_dynamics").build(friction=False)
+    sys = linearize(open_loop_at(diagram, "robot_with_inverse_dynamics.p"))
+    assert sys.dt == pytest.approx(0.5) and sys.input_labels == ["loop_input[0]", "loop_input[1]"]
+    q = [sys.output_labels.index("q[0]"), sys.output_labels.index("q[1]")]
+    w = np.linspace(0.01, 2 * np.pi, 40)
+    response = control.frequency_response(sys, w).complex
+    want = np.ravel(control.frequency_response(spline_plant.transfer_function(3, 0.5), w).complex)
+    assert np.max(np.abs(response[q[0], 0] - want)) < 1e-9 and np.max(np.abs(response[q[1], 1] - want)) < 1e-9
+    assert np.max(np.abs(response[q[0], 1])) < 1e-9  # decoupled
+    with_friction = linearize(open_loop_at(load_model("fig4_arm_inverse_dynamics").build(), "robot_with_inverse_dynamics.p"))
+    off = np.abs(control.frequency_response(with_friction, w).complex[q[0], 0] - want)
+    assert 1e-4 < np.max(off) < 0.05  # the plant's friction: close, not equal
+
+
+def test_opened_rc_loop_closes_to_the_closed_loop_linearisation():
+    diagram = load_model("fig2_rc").build()
+    closed = linearize(diagram, time_s=18.0)
+    opened = linearize(open_loop_at(diagram, "arm_loop.p"), time_s=18.0)
+    ret = [i for i, n in enumerate(opened.output_labels) if n.startswith("loop_return")]
+    assert opened.dt == pytest.approx(0.5) and np.allclose(opened.D[ret], 0)
+    a_closed = opened.A + opened.B @ opened.C[ret]
+    np.testing.assert_allclose(np.sort_complex(np.linalg.eigvals(a_closed)), np.sort_complex(np.linalg.eigvals(closed.A)),
+                               atol=1e-9)
+    # before the learning starts (t < 4 tau) the gate is closed: the loop is open, L = 0
+    early = linearize(open_loop_at(diagram, "arm_loop.p"), time_s=0.0)
+    ret_in = np.ix_(ret, range(early.ninputs))
+    assert np.max(np.abs(control.frequency_response(early, [0.3]).complex[ret_in])) == 0
+
+
+def test_linearisation_refuses_what_has_no_exact_discrete_equivalent():
     b = DiagramBuilder("delayed")
     ma = b.add(MovingAverage("ma", 0.5))
     b.export_input(ma.input("u"), "u")
     b.export_output(ma.output("y"), "y")
-    with pytest.raises(DiagramError, match="delayed inputs") as info:
+    with pytest.raises(DiagramError, match="continuous diagram with delayed inputs") as info:
         linearize(b.build())
     assert "delayed/ma" in str(info.value)
+
+    b = DiagramBuilder("fractional")
+    zoh = b.add(ZeroOrderHold("zoh", 0.1, width=1))
+    ma = b.add(MovingAverage("ma", 0.25))
+    b.connect(zoh.output("y"), ma.input("u"))
+    b.export_input(zoh.input("u"), "u")
+    b.export_output(ma.output("y"), "y")
+    with pytest.raises(DiagramError, match=r"(?s)whole number of base periods.*fractional/ma.*0\.25") as info:
+        linearize(b.build())
+
+    b = DiagramBuilder("delay_loop")  # x' = u - x(t - 0.1): needs the whole past
+    zoh = b.add(ZeroOrderHold("zoh", 0.1, width=1))
+    s = b.add(Sum("s", "+-", width=1))
+    x = b.add(Integrator("x"))
+    delay = b.add(TransportDelay("delay", 0.1))
+    b.connect(zoh.output("y"), s.input("u0"))
+    b.connect(delay.output("y"), s.input("u1"))
+    b.connect(s.output("y"), x.input("u"))
+    b.connect(x.output("y"), delay.input("u"))
+    b.export_input(zoh.input("u"), "u")
+    b.export_output(x.output("y"), "y")
+    with pytest.raises(DiagramError, match="unbounded history"):
+        linearize(b.build())
+
+
+def test_loop_opening_errors_name_the_port():
+    diagram = load_model("fig2_rc").build()
+    with pytest.raises(DiagramError, match="no block at the loop opening"):
+        open_loop_at(diagram, "nope.u")
+    with pytest.raises(DiagramError, match="no such input port"):
+        open_loop_at(diagram, "arm_loop.nope")
+    with pytest.raises(DiagramError, match="fed through an exported input"):
+        open_loop_at(diagram, "arm_loop/generator.p")
 
 
 def test_discrete_closed_loop_model_matches_python_control_feedback():
