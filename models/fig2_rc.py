@@ -34,6 +34,9 @@ from blockrc.paper import PaperCase, initial_arm_state, rc_scheme
 #: Ten cycles of tau = 9 T = 4.5 s.
 STOP_TIME = 45.0
 SIGNALS = ["q", "e", "p"]
+#: How ``blockrc report`` linearises it: the loop opened where the repetitive
+#: controller's control points enter the arm loop, after the learning starts (4 tau).
+LINEARIZATION = {"open_at": "arm_loop.p", "time_s": 18.0}
 
 
 def plant_block(plant: Optional[Path], case: PaperCase, communication_period_s: Optional[float] = None) -> Any:

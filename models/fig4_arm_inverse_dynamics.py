@@ -30,6 +30,9 @@ from blockrc.framework.diagram import DiagramBuilder
 #: Ten cycles of tau = 9 T = 4.5 s.
 STOP_TIME = 45.0
 SIGNALS = ["q", "q_ref", "tau"]
+#: How ``blockrc report`` linearises it: from the control points into the arm loop
+#: (p -> q at the knots is the generator's P(z) of eq. 12 when the model is exact).
+LINEARIZATION = {"input_at": "robot_with_inverse_dynamics.p", "time_s": 0.0, "outputs": ["q"]}
 
 
 def build(

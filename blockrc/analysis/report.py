@@ -18,12 +18,13 @@ import base64
 import html
 import io
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Optional, Sequence
 
 import numpy as np
 from tqdm import tqdm
 
-from ..errors import BlockrcError
+from ..errors import BlockrcError, ParameterError
 from ..framework.diagram import Diagram
 from ..paper import PaperCase
 from ..paper.runs import run_case
@@ -32,6 +33,7 @@ from .condition13 import Condition13, KpRange, check_condition_13, kp_range
 from .convergence import RateComparison, compare_rates
 from .loop_function import LoopFunction
 from .nominal_loop import nominal_via_errors
+from .report_cache import cache_key, cached
 
 #: Gain outside the range of (13) used to show divergence.
 UNSTABLE_KP = 2.5
@@ -61,17 +63,55 @@ class StabilityReport:
     rates: list[RateComparison] = field(default_factory=list)
     figures: dict[str, str] = field(default_factory=dict)
     model_section: Optional[dict[str, Any]] = None
+    #: Where the paper analysis was cached (None: computed without the cache).
+    cache_file: Optional[Path] = None
 
 
 def stability_report(
     case: Optional[PaperCase] = None, seeds: Sequence[int] = range(5), gamma: float = 0.5,
-    model: Optional[Diagram] = None, progress: bool = True,
+    model: Optional[Diagram] = None, progress: bool = True, *, open_at: Optional[str] = None,
+    input_at: Optional[str] = None, time_s: float = 0.0, outputs: Sequence[str] = (), use_cache: bool = True,
 ) -> StabilityReport:
-    """Compute the report's numbers and figures."""
+    """Compute the report's numbers and figures.
+
+    Parameters
+    ----------
+    case : PaperCase, optional
+        Default: the packaged case.
+    seeds, gamma : sequence of int, float
+        The draws and uncertainty level of the lifted-map section.
+    model : Diagram, optional
+        A diagram to linearise (its section comes last).
+    progress : bool
+        Progress bar on stderr.
+    open_at : str, optional
+        Open the model's loop at this input port (:func:`~.loop_opening.open_loop_at`)
+        and show its loop transfer function.
+    input_at : str, optional
+        Drive the model at this input port instead (the wire into it cut, as for
+        ``open_at``) and show the response from it to the exported outputs.
+    time_s : float
+        Operating time of the model's linearisation [s].
+    outputs : sequence of str
+        Exported outputs of the model to plot (default: all).
+    use_cache : bool
+        Read and write the paper analysis in the cache (:mod:`.report_cache`).
+    """
     case = case or PaperCase.from_file()
+    seeds = list(seeds)
+    rep, cache_file = cached(cache_key(case, seeds, gamma), lambda: _paper_analysis(case, seeds, gamma, progress),
+                             use_cache)
+    rep.cache_file = cache_file
+    if model is not None:
+        rep.model_section = _model_section(model, open_at, input_at, time_s, outputs)
+    return rep
+
+
+def _paper_analysis(case: PaperCase, seeds: Sequence[int], gamma: float, progress: bool) -> StabilityReport:
+    """Everything of the report that depends only on the case (cached by :func:`stability_report`)."""
     rep = StabilityReport(case)
     T, d = case.knot_span_s, case.degree
-    steps = 6 + len(seeds) + (1 if model is not None else 0)
+    steps = 6 + len(seeds)
     bar = tqdm(total=steps, desc="stability report", disable=not progress, unit="step")
     loops = [LoopFunction.truncated(d, r, 1.0, T) for r in range(1, 9)]
     loops += [LoopFunction.exact(d, 1.0, T), LoopFunction.cyclic(d, case.n_points, 1.0, T)]
@@ -105,14 +145,14 @@ def stability_report(
         first = rep.rates[0]
         a, b = first.first_cycle, first.last_cycle
         rho = first.spectral_radius
-        envelope = first.simulated_errors[a - 1] * rho ** np.arange(b - a + 1)
+        envelope = rate_envelope(first.simulated_errors, rho, a, b)
         rep.figures["lifted_decay"] = figure_png(plots.decay_figure(
             [
                 ("simulation (blockrc, compiled)", first.simulated_errors, "ko-"),
                 (f"linear lifted model from cycle {a}", [np.nan] * (a - 1) + list(first.predicted_errors), "b^--"),
                 ("linear lifted model from the start of learning",
                  [np.nan] * (case.rc_on_cycle - 1) + list(first.a_priori_errors), "gx:"),
-                (f"ρ(M)^n envelope from cycle {a}", [np.nan] * (a - 1) + list(envelope), "r-"),
+                (f"envelope C·ρ(M)^n of the simulated cycles {a}-{b}", [np.nan] * (a - 1) + list(envelope), "r-"),
             ],
             f"real loop, gamma = {first.gamma:g}, seed {first.seed}: via-point error per cycle",
         ))
@@ -122,35 +162,77 @@ def stability_report(
             np.linalg.eigvals(lm.monodromy), lm.spectral_radius, f"eigenvalues of the monodromy M (seed {first.seed})"
         ))
     bar.update()
-    if model is not None:
-        rep.model_section = _model_section(model)
-        bar.update()
     bar.close()
     return rep
 
 
-def _model_section(model: Diagram) -> dict[str, Any]:
+def rate_envelope(errors: Sequence[float], rho: float, first_cycle: int, last_cycle: int) -> np.ndarray:
+    """The least ``C rho^n`` above ``errors`` on cycles ``first_cycle..last_cycle`` (1-based), on those cycles.
+
+    ``C = max_n e_n / rho^(n - first_cycle)``: a line of slope ``rho`` per cycle on a log
+    scale that touches the simulated errors from above.
+    """
+    e = np.asarray(errors, dtype=float)[first_cycle - 1: last_cycle]
+    steps = rho ** np.arange(e.size, dtype=float)
+    return float(np.max(e / steps)) * steps
+
+
+def _model_section(
+    model: Diagram, open_at: Optional[str], input_at: Optional[str], time_s: float, shown_outputs: Sequence[str] = (),
+) -> dict[str, Any]:
     import control
-    import matplotlib.pyplot as plt
 
     from .linearize import linearize
+    from .loop_opening import LOOP_INPUT, LOOP_RETURN, open_loop_at
 
-    section: dict[str, Any] = {"name": model.name}
+    if open_at and input_at:
+        raise ParameterError("give either a loop opening or an input point, not both", block=model.name,
+                             found=f"open_at={open_at!r}, input_at={input_at!r}")
+    cut = open_at or input_at
+    section: dict[str, Any] = {"name": model.name, "open_at": open_at, "input_at": input_at, "time_s": time_s}
     try:
-        sys = linearize(model)
+        sys = linearize(open_loop_at(model, cut) if cut else model, time_s=time_s)
     except BlockrcError as exc:
         section["error"] = str(exc)
         return section
-    section["system"] = str(sys)
-    section["poles"] = [complex(p) for p in control.poles(sys)]
-    if sys.ninputs and sys.noutputs:
-        fig = plt.figure(figsize=(7, 5))
-        control.bode_plot(sys)
-        section["bode"] = figure_png(fig)
-        fig = plt.figure(figsize=(6, 5))
-        control.nyquist_plot(sys[0, 0])
-        section["nyquist"] = figure_png(fig)
+    section["summary"] = _system_summary(sys)
+    poles = np.asarray(control.poles(sys), dtype=complex)
+    section["poles"] = [complex(p) for p in poles]
+    if cut:
+        point = cut.replace(".", ":")
+        inputs = [i for i, n in enumerate(sys.input_labels) if n.startswith(LOOP_INPUT)]
+        returns = [i for i, n in enumerate(sys.output_labels) if n.startswith(LOOP_RETURN)]
+        names = [f"{point}[{k}]" if len(inputs) > 1 else point for k in range(len(inputs))]
+    if open_at:
+        loop = -sys[returns, inputs]
+        system = control.ss(loop.A, loop.B, loop.C, loop.D, loop.dt, inputs=names, outputs=names, name="L")
+        closed = np.linalg.eigvals(sys.A + sys.B[:, inputs] @ np.linalg.solve(
+            np.eye(len(inputs)) - sys.D[np.ix_(returns, inputs)], sys.C[returns])) if sys.nstates else np.zeros(0)
+        section["closed_loop_max_pole"] = float(np.max(np.abs(closed))) if closed.size else 0.0
+        title = f"loop transfer function L at {open_at} (negative feedback: closed loop 1 + L)"
+    elif input_at:
+        outputs = [i for i, n in enumerate(sys.output_labels) if i not in returns
+                   and (not shown_outputs or n.split("[")[0] in shown_outputs)]
+        part = sys[outputs, inputs]
+        system = control.ss(part.A, part.B, part.C, part.D, part.dt, inputs=names,
+                            outputs=[sys.output_labels[i] for i in outputs], name="G")
+        title = f"from the input point {input_at} to the exported outputs"
+    else:
+        keep = [i for i, n in enumerate(sys.output_labels) if not shown_outputs or n.split("[")[0].split("@")[0]
+                in shown_outputs]
+        system, title = sys[keep, list(range(sys.ninputs))], "from the exported inputs to the exported outputs"
+    section["title"] = title
+    if system.ninputs and system.noutputs:
+        section["bode"] = figure_png(plots.bode_figure(system, title))
+        section["nyquist"] = figure_png(plots.loop_nyquist_figure(system, critical_point=-1.0 if open_at else None))
     return section
+
+
+def _system_summary(sys: Any) -> str:
+    kind = "continuous" if sys.dt == 0 else f"discrete, dt = {sys.dt:g} s"
+    lines = [f"{sys.nstates} states, {sys.ninputs} inputs, {sys.noutputs} outputs ({kind})",
+             f"inputs:  {', '.join(sys.input_labels)}", f"outputs: {', '.join(sys.output_labels)}"]
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------- HTML
@@ -245,14 +327,28 @@ def render_html(rep: StabilityReport) -> str:
     if rep.model_section is not None:
         m = rep.model_section
         h.append(f"<h2>Model {html.escape(m['name'])}: linearisation</h2>")
+        where = f"operating time {m['time_s']:g} s"
+        if m.get("open_at"):
+            where += f", loop opened at <code>{html.escape(m['open_at'])}</code>"
+        if m.get("input_at"):
+            where += f", driven at the input port <code>{html.escape(m['input_at'])}</code>"
+        h.append(f"<p>{where}. Sampled-data diagrams are linearised into their exact discrete equivalent at the base "
+                 "period (docs/stability.md, section 3).</p>")
         if "error" in m:
             h.append(f"<p>Not linearised:</p><pre>{html.escape(m['error'])}</pre>")
         else:
-            h.append(f"<pre>{html.escape(m['system'])}</pre>")
-            h.append("<p>Poles: " + ", ".join(f"{p.real:.4g}{p.imag:+.4g}j" for p in m["poles"]) + "</p>")
-            for key, title in (("bode", "Bode plot (python-control)"), ("nyquist", "Nyquist plot (python-control)")):
+            h.append(f"<pre>{html.escape(m['summary'])}</pre>")
+            poles = np.asarray(m["poles"], dtype=complex)
+            if poles.size:
+                h.append(f"<p>{poles.size} poles, largest modulus {np.max(np.abs(poles)):.6f}.")
+                if "closed_loop_max_pole" in m:
+                    ok = m["closed_loop_max_pole"] <= 1 + 1e-9
+                    h.append(f" Closing the opened loop again gives poles of modulus up to "
+                             f"{m['closed_loop_max_pole']:.6f} ({_verdict(ok, 'no pole outside the unit circle', 'unstable')}).")
+                h.append("</p>")
+            for key, title in (("bode", "Bode plot"), ("nyquist", "Nyquist plot")):
                 if key in m:
-                    h.append(f"<h3>{title}</h3>")
+                    h.append(f"<h3>{title}: {html.escape(m['title'])}</h3>")
                     h.append(_img(m[key], f"{title} of the model"))
     h.append("<p><small>Generated by blockrc (<code>blockrc report</code>); see docs/stability.md.</small></p>")
     h.append("</body></html>")
