@@ -177,6 +177,8 @@ def render(diagram: Diagram, path: Union[str, Path], *, edge_labels: bool = True
         data = graph.source.encode()
     else:
         try:
+            if fmt in RASTER_FORMATS:
+                _fit_raster(graph)
             data = graph.pipe(format=fmt)
         except graphviz.ExecutableNotFound as exc:
             raise DrawingError(
@@ -190,6 +192,35 @@ def render(diagram: Diagram, path: Union[str, Path], *, edge_labels: bool = True
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(data)
     return path
+
+
+#: Formats drawn in pixels, which get a screen-sized layout (:func:`_fit_raster`).
+RASTER_FORMATS = ("png",)
+#: Largest width and height of a raster drawing [px] (at ``RASTER_DPI``).
+MAX_RASTER_PX = 2400
+RASTER_DPI = 96
+#: A left-to-right layout wider than this many times its height is drawn top to bottom.
+MAX_ASPECT = 2.5
+
+
+def _layout_size_in(graph: graphviz.Digraph) -> tuple[float, float]:
+    """Width and height [in] of Graphviz's layout (the first line of its ``plain`` output)."""
+    first = graph.pipe(format="plain").decode(errors="replace").splitlines()[0].split()
+    return float(first[2]), float(first[3])
+
+
+def _fit_raster(graph: graphviz.Digraph) -> None:
+    """Make a pixel drawing readable on a screen: not a long strip, at most ``MAX_RASTER_PX`` a side.
+
+    A left-to-right layout much wider than tall (a long chain of blocks) is laid
+    out top to bottom instead; a drawing still larger than the limit is scaled down
+    to it (``size``), text included, which stays legible at these sizes.
+    """
+    width, height = _layout_size_in(graph)
+    if width > MAX_ASPECT * height:
+        graph.graph_attr["rankdir"] = "TB"
+    side = MAX_RASTER_PX / RASTER_DPI
+    graph.graph_attr.update(dpi=str(RASTER_DPI), size=f"{side:g},{side:g}")
 
 
 class _Drawer:

@@ -118,3 +118,21 @@ def test_missing_dot_program_is_reported(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))
     with pytest.raises(DrawingError, match=r"(?s)'dot' program was not found.*apt-get install graphviz"):
         render(nested_diagram(), tmp_path / "drawing.svg")
+
+
+@pytest.mark.needs_program("dot")
+def test_png_of_a_long_diagram_is_screen_sized(tmp_path):
+    """The paper's Fig. 2 loop is a long chain: its PNG is laid out top to bottom and fits 2400 px."""
+    import importlib.util
+    from pathlib import Path
+
+    from PIL import Image
+
+    spec = importlib.util.spec_from_file_location("fig2", Path(__file__).resolve().parents[1] / "models" / "fig2_rc.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    diagram = module.build()
+    width, height = Image.open(render(diagram, tmp_path / "fig2.png")).size
+    assert max(width, height) <= 2400 and width <= 2.5 * height
+    assert min(width, height) > 800  # not shrunk to an unreadable thumbnail
+    assert "rankdir=LR" in to_graphviz(diagram).source  # SVG and PDF keep the left-to-right layout (zoomable)
