@@ -102,7 +102,7 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     wall = time.perf_counter() - started
 
     out = args.out if args.out is not None else Path("results") / model.stem
-    csv_path = result.to_csv(out / "results.csv", _csv_columns(diagram.flat))
+    csv_path = result.to_csv(out / "results.csv")  # time, the exported outputs, every block output
     plot_path = out / "plot.png"
     result.plot(list(signals), path=plot_path)
 
@@ -185,10 +185,6 @@ def _selected_signals(given: Optional[list[str]], model: ModelFile, diagram: Dia
                 block_outputs=", ".join(block_outputs[:12]) + (" ..." if len(block_outputs) > 12 else ""),
             ) from exc
     return tuple(names)
-
-
-def _csv_columns(flat: FlatSystem) -> list[str]:
-    return list(flat.outputs) + [s.name for s in flat.signals]
 
 
 def _plural(n: int, noun: str) -> str:

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import csv
+import difflib
 from pathlib import Path
 from typing import Any, Iterable, Optional, Sequence, Union
 
 import numpy as np
 
-from ..errors import DiagramError
+from ..errors import DiagramError, ParameterError, UnknownPortError
 from ..framework.flat import FlatSystem
 from ..framework.layout import Layout
 from .history import evaluate, fit
@@ -22,11 +23,19 @@ class SimulationResult:
     :meth:`sample` evaluates any signal at any time from the per-interval
     polynomials (dense output, right-continuous at events).
 
+    Access reads like python-control's time responses: :attr:`time`,
+    :attr:`outputs` and :attr:`states` (signals by rows), :attr:`output_labels`,
+    :attr:`state_labels`, :meth:`to_pandas`; ``result[name]`` gives one signal by
+    name, ``(n_samples, width)``.
+
     Examples
     --------
     >>> r = simulate(diagram, 1.0)                       # doctest: +SKIP
     >>> r.time, r["plant.y"]                             # doctest: +SKIP
+    >>> r.outputs, r.output_labels, r.states             # doctest: +SKIP
     >>> r.sample("plant.y", np.linspace(0, 1, 101))      # doctest: +SKIP
+    >>> r.sample(np.linspace(0, 1, 101))["y"]            # doctest: +SKIP
+    >>> r.to_pandas()                                    # doctest: +SKIP
     """
 
     def __init__(self, flat: FlatSystem, layout: Layout) -> None:
@@ -71,24 +80,114 @@ class SimulationResult:
         """Names of all signals (``path.port``) and exported outputs."""
         return [s.name for s in self.flat.signals] + list(self.flat.outputs)
 
+    @property
+    def output_names(self) -> list[str]:
+        """Names of the diagram's exported outputs, in export order."""
+        return list(self.flat.outputs)
+
+    @property
+    def signal_names(self) -> list[str]:
+        """Names of every block output ``top/sub/block.port`` (and exported input), in evaluation order of ids."""
+        return [s.name for s in self.flat.signals]
+
+    @property
+    def output_labels(self) -> list[str]:
+        """One label per exported output component: ``y``, or ``q[0]``, ``q[1]`` (python-control's names)."""
+        return [label for name in self.flat.outputs for label in _labels(name, self.flat.signal(name).width)]
+
+    @property
+    def state_labels(self) -> list[str]:
+        """One label per continuous state component: the leaf's path, ``path[i]`` when it has several."""
+        labels = [f"x{i}" for i in range(self.layout.nx)]
+        for leaf in self.flat.leaves:
+            sl = self.layout.xc[leaf.index]
+            for j, i in enumerate(range(sl.start, sl.stop)):
+                labels[i] = leaf.path if sl.stop - sl.start == 1 else f"{leaf.path}[{j}]"
+        return labels
+
+    @property
+    def outputs(self) -> np.ndarray:
+        """Exported outputs, ``(n_output_components, n_samples)`` (python-control's ``outputs`` layout).
+
+        Row ``i`` is :attr:`output_labels` ``[i]``; ``result["y"]`` gives the same
+        values as ``(n_samples, width)``.
+        """
+        parts = [self[name] for name in self.flat.outputs]
+        return np.hstack(parts).T if parts else np.zeros((0, self.time.size))
+
+    @property
+    def states(self) -> np.ndarray:
+        """Continuous states, ``(n_states, n_samples)``; row ``i`` is :attr:`state_labels` ``[i]``."""
+        return self._arrays()[1].T
+
     def __getitem__(self, name: str) -> np.ndarray:
-        """Samples of signal ``name``: array (n_samples, width)."""
-        sid = self.flat.signal(name).id
+        """Samples of signal ``name``: array (n_samples, width).
+
+        ``name`` is an exported output (``"y"``) or a block output ``"path.port"``
+        (the top diagram's name may be left out). An unknown name raises
+        :class:`~blockrc.errors.UnknownPortError` listing the exported outputs and
+        the nearest block outputs.
+        """
+        sid = self._signal(name).id
         return self._arrays()[2][:, self.layout.signal[sid]]
+
+    def _signal(self, name: str) -> Any:
+        try:
+            return self.flat.signal(name)
+        except (DiagramError, TypeError) as exc:
+            candidates = self.signal_names + self.output_names
+            top = f"{self.flat.diagram.name}/"
+            short = [c[len(top):] if c.startswith(top) else c for c in candidates]
+            query = str(name)[len(top):] if str(name).startswith(top) else str(name)
+            near = difflib.get_close_matches(query, short, n=5, cutoff=0.3)
+            listed = near or [s for s in short if s not in self.output_names][:5]
+            raise UnknownPortError(
+                "no signal of this name in the result",
+                found=repr(name),
+                expected="an exported output or a block output 'path.port'",
+                outputs=", ".join(self.output_names) or "none",
+                **{"nearest block outputs" if near else "block outputs": ", ".join(listed) + ("" if near else " ...")},
+            ) from exc
 
     def state(self, path: str) -> np.ndarray:
         """Continuous state samples of the leaf at ``path``: (n_samples, n_states)."""
         leaf = self.flat.leaf(path)
         return self._arrays()[1][:, self.layout.xc[leaf.index]]
 
-    def sample(self, name: str, times: Union[float, Sequence[float], np.ndarray]) -> np.ndarray:
-        """Dense output: signal ``name`` at arbitrary ``times`` (n, width)."""
-        sid = self.flat.signal(name).id
+    def sample(
+        self, name: Union[str, float, Sequence[float], np.ndarray], times: Optional[Union[float, Sequence[float], np.ndarray]] = None,
+    ) -> Union[np.ndarray, dict[str, np.ndarray]]:
+        """Dense output at arbitrary times inside the run.
+
+        ``sample(name, times)`` gives signal ``name`` at ``times``, shape
+        ``(n, width)``; ``sample(times)`` gives every recorded signal, a dict
+        ``{name: (n, width)}`` of the exported outputs then every block output (the
+        columns of :meth:`to_csv`). At a sample instant the value just after it is
+        returned (right-continuous); times outside ``[time[0], time[-1]]`` raise
+        :class:`~blockrc.errors.ParameterError` (there is no extrapolation).
+        """
+        if times is None:
+            if isinstance(name, str):
+                raise ParameterError("sample() needs the times", parameter="times", found=f"sample({name!r})",
+                                     hint="sample(name, times) for one signal, sample(times) for all")
+            return {n: self.sample(n, name) for n in self._default_names()}
+        if not isinstance(name, str):
+            raise ParameterError("sample(name, times): the name comes first", parameter="name", found=repr(name))
+        sid = self._signal(name).id
         sl = self.layout.signal[sid]
         t = np.atleast_1d(np.asarray(times, dtype=float))
         starts = np.array([seg[0] for seg in self._t])
         if not len(starts):
             raise DiagramError("the result is empty")
+        first, last = float(self._t[0][0]), float(self._t[-1][-1])
+        outside = (t < first) | (t > last) | ~np.isfinite(t)
+        if outside.any():
+            bad = t[outside]
+            raise ParameterError(
+                "sample times outside the run (dense output does not extrapolate)", parameter="times",
+                expected=f"times in [{first:g}, {last:g}] s", found=f"{bad.size} time(s), e.g. {bad[0]:g} s",
+                hint="simulate longer, or sample inside the run",
+            )
         out = np.empty((t.size, sl.stop - sl.start))
         idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
         for i in np.unique(idx):
@@ -105,9 +204,13 @@ class SimulationResult:
                 out[mask] = seg_s[-1]
         return out
 
+    def _default_names(self) -> list[str]:
+        """The exported outputs, then every block output: the default columns of tables and CSV."""
+        return self.output_names + self.signal_names
+
     def to_numpy(self, names: Optional[Iterable[str]] = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """``(time, {name: samples})`` for the given (default: all) signals."""
-        names = list(names) if names is not None else [s.name for s in self.flat.signals]
+        """``(time, {name: samples})`` for the given (default: exported outputs, then every block output) signals."""
+        names = list(names) if names is not None else self._default_names()
         return self.time, {n: self[n] for n in names}
 
     def columns(self, names: Optional[Iterable[str]] = None) -> tuple[list[str], np.ndarray]:
@@ -116,12 +219,16 @@ class SimulationResult:
         headers = ["time"]
         cols = [t[:, None]]
         for n, v in data.items():
-            headers += [n] if v.shape[1] == 1 else [f"{n}[{i}]" for i in range(v.shape[1])]
+            headers += _labels(n, v.shape[1])
             cols.append(v)
         return headers, np.hstack(cols)
 
     def to_csv(self, path: Union[str, Path], names: Optional[Iterable[str]] = None) -> Path:
-        """Write the signals to a CSV file (one column per component)."""
+        """Write signals to a CSV file, one column per component.
+
+        Default columns: ``time``, the exported outputs, then every block output
+        (``top/sub/block.port``); ``names`` picks others.
+        """
         headers, table = self.columns(names)
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -130,6 +237,22 @@ class SimulationResult:
             w.writerow(headers)
             w.writerows(table.tolist())
         return path
+
+    def to_pandas(self, names: Optional[Iterable[str]] = None, *, states: bool = False) -> Any:
+        """The run as a ``pandas.DataFrame``, one column per component, like python-control's ``to_pandas``.
+
+        Columns: ``time``, then the signals (default: the exported outputs, then every
+        block output, exactly the columns of :meth:`to_csv`), then with
+        ``states=True`` the continuous states (:attr:`state_labels`). The index is
+        the sample number (a sample instant appears twice, see :attr:`time`).
+        """
+        import pandas as pd
+
+        headers, table = self.columns(names)
+        frame = pd.DataFrame(table, columns=headers)
+        if states and self.layout.nx:
+            frame = pd.concat([frame, pd.DataFrame(self.states.T, columns=self.state_labels)], axis=1)
+        return frame
 
     def plot(self, names: Optional[Sequence[str]] = None, ax: Any = None, path: Optional[Union[str, Path]] = None) -> Any:
         """Plot signals against time (matplotlib); save to ``path`` if given."""
@@ -160,3 +283,8 @@ class SimulationResult:
 
     def __repr__(self) -> str:
         return f"SimulationResult({len(self.time)} samples, {len(self.flat.signals)} signals, engine={self.engine!r})"
+
+
+def _labels(name: str, width: int) -> list[str]:
+    """Column labels of a signal: ``name``, or ``name[0]``, ``name[1]``, ... when wider than one."""
+    return [name] if width == 1 else [f"{name}[{i}]" for i in range(width)]
