@@ -70,8 +70,8 @@ def build(knot_span_s: float = 0.5, kp: float = 1.0, r: int = 4, rc_on_cycle: in
     width, n_points = via.shape
     timing = rc_timing(n_points, degree, r, correction_shift)
     b = DiagramBuilder("fig3_discrete_loop")
-    q_star = b.add(SequenceSource("via_points", via, T))
-    q_ahead = b.add(SequenceSource("via_points_ahead", via, T, shift=timing.advance))
+    q_star = b.add(SequenceSource("via_points", via, T, unit="rad"))
+    q_ahead = b.add(SequenceSource("via_points_ahead", via, T, shift=timing.advance, unit="rad"))
     error = b.add(Sum("error", "+-", width=width))
     gate = b.add(Enable("rc_on", T, (rc_on_cycle - 1) * n_points * T, width=width))
     gain = b.add(Gain("Kp", kp, width=width))

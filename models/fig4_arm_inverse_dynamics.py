@@ -57,7 +57,7 @@ def build(
     model = case.plant.with_uncertainty(gamma, seed)
     hold = case.hold_sequence(case.exact_control_points)
     b = DiagramBuilder("fig4_arm_inverse_dynamics")
-    points = b.add(SequenceSource("control_points", hold, case.knot_span_s))
+    points = b.add(SequenceSource("control_points", hold, case.knot_span_s, unit="rad"))
     loop = b.add(arm_loop(case, model, law, hold, name="robot_with_inverse_dynamics"))
     b.connect(points.output("y"), loop.input("p"))
     for out in loop.output_names:

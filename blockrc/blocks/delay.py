@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any, Optional
 
 from ..framework.block import LeafBlock
+from ..framework.ports import SameAs
 from ..framework.sample_time import TimeLike
 from ._checks import check_int, signal_width
 from ._lti import shift_in
@@ -60,4 +61,4 @@ class Delay(LeafBlock):
         self.declare_input("u", w)
         self.declare_discrete_state(value.reshape(1, -1).repeat(self.n, axis=0).reshape(-1))
         self.declare_periodic_update(period_s, offset_s, lambda t, x, u, p: shift_in(x.discrete, u[0], w))
-        self.declare_output("y", lambda t, x, u, p: x.discrete[0:w], width=w, depends_on=())
+        self.declare_output("y", lambda t, x, u, p: x.discrete[0:w], width=w, depends_on=(), unit=SameAs("u"))

@@ -49,5 +49,6 @@ class Enable(LeafBlock):
         self.declare_periodic_update(period_s, offset_s)
         # half a nanosecond of slack: hits are exact, the float on_time may not be
         self.declare_output(
-            "y", lambda t, x, u, p: ca.if_else(t >= p["on_time_s"] - 5e-10, u[0], 0 * u[0]), width=SameAs("u")
+            "y", lambda t, x, u, p: ca.if_else(t >= p["on_time_s"] - 5e-10, u[0], 0 * u[0]), width=SameAs("u"),
+            unit=SameAs("u"),
         )

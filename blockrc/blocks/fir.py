@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 
 from ..framework.block import LeafBlock
+from ..framework.ports import SameAs
 from ..framework.sample_time import TimeLike
 from ..errors import ParameterError
 from ._checks import check_int, real_array, real_vector
@@ -88,4 +89,4 @@ class FIR(LeafBlock):
             return shift_in(x.discrete, u[0], w)
 
         self.declare_periodic_update(period_s, offset_s, update if n else None)
-        self.declare_output("y", output, width=w, depends_on="all" if feedthrough else ())
+        self.declare_output("y", output, width=w, depends_on="all" if feedthrough else (), unit=SameAs("u"))

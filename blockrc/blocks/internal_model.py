@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..framework.block import LeafBlock
+from ..framework.ports import SameAs
 from ..framework.sample_time import TimeLike
 from ._checks import check_int
 from ._lti import shift_in
@@ -67,6 +68,6 @@ class InternalModel(LeafBlock):
             period_s, offset_s, lambda t, x, u, p: shift_in(x.discrete, u[0] + x.discrete[0:w], w)
         )
         if self.delayed:
-            self.declare_output("y", lambda t, x, u, p: x.discrete[0:w], width=w, depends_on=())
+            self.declare_output("y", lambda t, x, u, p: x.discrete[0:w], width=w, depends_on=(), unit=SameAs("u"))
         else:
-            self.declare_output("y", lambda t, x, u, p: u[0] + x.discrete[0:w], width=w)
+            self.declare_output("y", lambda t, x, u, p: u[0] + x.discrete[0:w], width=w, unit=SameAs("u"))

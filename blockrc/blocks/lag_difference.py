@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any, Callable, Optional, Sequence
 
 from ..framework.block import LeafBlock
-from ..framework.ports import SameAs
+from ..framework.ports import PerSecond, SameAs
 from ..framework.sample_time import Continuous
 from ._checks import check_history, check_optional_width, check_real
 
@@ -56,5 +56,6 @@ class LagDifference(LeafBlock):
         self.declare_input("u", check_optional_width(width, name))
         self.declare_delayed_input("u", lag, history, breakpoints)
         self.lag_s = lag  # structural: it sets the delay the scheduler keeps history for
-        self.declare_output("y", lambda t, x, u, p: (u[0] - u[1]) / lag, width=SameAs("u"), depends_on=("u",))
+        self.declare_output("y", lambda t, x, u, p: (u[0] - u[1]) / lag, width=SameAs("u"), depends_on=("u",),
+                           unit=PerSecond("u"))
         self.declare_sample_time(Continuous())

@@ -9,6 +9,7 @@ from scipy.integrate import quad_vec
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
+from ..framework.ports import PerSecond, SameAs
 from ._checks import check_history, check_int, check_real
 
 
@@ -76,9 +77,10 @@ class MovingAverage(LeafBlock):
         self.declare_delayed_input("u", T, history, breakpoints)
         x0 = np.zeros(w) if history is None else self._history_mean(history, T, w, breakpoints, name)
         self.declare_continuous_state(x0, lambda t, x, u, p: (u[0] - u[1]) / T)
-        self.declare_output("y", lambda t, x, u, p: x.continuous, width=w, depends_on=())
+        self.declare_output("y", lambda t, x, u, p: x.continuous, width=w, depends_on=(), unit=SameAs("u"))
         if derivative_output:
-            self.declare_output("dy", lambda t, x, u, p: (u[0] - u[1]) / T, width=w, depends_on=("u", "u@window"))
+            self.declare_output("dy", lambda t, x, u, p: (u[0] - u[1]) / T, width=w, depends_on=("u", "u@window"),
+                               unit=PerSecond("u"))
 
     @staticmethod
     def _history_mean(

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numbers
-from typing import Any
+from typing import Any, Optional
 
 import casadi as ca
 
@@ -40,10 +40,13 @@ class SequenceSource(LeafBlock):
         otherwise, a shift of N or more plays the last column). Default 0.
     cyclic : bool
         Repeat the sequence (default) or hold its last value.
+    unit : str, optional
+        Unit of the values (e.g. ``"rad"``), for plots and exports.
     """
 
     def __init__(
-        self, name: str, values: Any, period_s: TimeLike, offset_s: TimeLike = 0, *, shift: int = 0, cyclic: bool = True
+        self, name: str, values: Any, period_s: TimeLike, offset_s: TimeLike = 0, *, shift: int = 0, cyclic: bool = True,
+        unit: Optional[str] = None,
     ) -> None:
         super().__init__(name)
         v = real_array(values, name, "values")
@@ -62,7 +65,7 @@ class SequenceSource(LeafBlock):
         self.declare_parameter("values", v)
         self.declare_discrete_state([float(shift)])
         self.declare_periodic_update(period_s, offset_s, self._next(n, cyclic))
-        self.declare_output("y", self._play(n), width=v.shape[0], depends_on=())
+        self.declare_output("y", self._play(n), width=v.shape[0], depends_on=(), unit=unit)
 
     @staticmethod
     def _next(n: int, cyclic: bool) -> Any:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any, Optional, Sequence, Union
 
 from ..framework.block import LeafBlock
-from ..framework.ports import SameAs
+from ..framework.ports import AnyInput, SameAs
 from ._checks import check_optional_width, check_same_widths, check_signs
 
 
@@ -55,4 +55,4 @@ class Sum(LeafBlock):
                 total = total + value if sign == "+" else total - value
             return total
 
-        self.declare_output("y", output, width=SameAs("u0"))
+        self.declare_output("y", output, width=SameAs("u0"), unit=AnyInput())

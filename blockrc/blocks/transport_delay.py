@@ -62,5 +62,5 @@ class TransportDelay(LeafBlock):
         history, breakpoints = check_history(initial_history, history_breakpoints, name)
         self.declare_input("u", check_optional_width(width, name))
         self.declare_delayed_input("u", delay, history, breakpoints)
-        self.declare_output("y", lambda t, x, u, p: u[1], width=SameAs("u"), depends_on=("u@delay",))
+        self.declare_output("y", lambda t, x, u, p: u[1], width=SameAs("u"), depends_on=("u@delay",), unit=SameAs("u"))
         self.declare_sample_time(Continuous())

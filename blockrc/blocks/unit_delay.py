@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any, Optional
 
 from ..framework.block import LeafBlock
+from ..framework.ports import SameAs
 from ..framework.sample_time import TimeLike
 from ._checks import signal_width
 
@@ -48,4 +49,4 @@ class UnitDelay(LeafBlock):
         self.declare_input("u", w)
         self.declare_discrete_state(x0)
         self.declare_periodic_update(period_s, offset_s, lambda t, x, u, p: u[0])
-        self.declare_output("y", lambda t, x, u, p: x.discrete, width=w, depends_on=())
+        self.declare_output("y", lambda t, x, u, p: x.discrete, width=w, depends_on=(), unit=SameAs("u"))

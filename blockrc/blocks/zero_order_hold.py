@@ -38,4 +38,4 @@ class ZeroOrderHold(LeafBlock):
         super().__init__(name)
         self.declare_input("u", width)
         self.declare_periodic_update(period_s, offset_s)
-        self.declare_output("y", lambda t, x, u, p: u[0], width=SameAs("u"))
+        self.declare_output("y", lambda t, x, u, p: u[0], width=SameAs("u"), unit=SameAs("u"))

@@ -27,7 +27,7 @@ from typing import Any, Callable, NamedTuple, Optional, Sequence, Union
 import numpy as np
 
 from ..errors import BlockDefinitionError, DiagramError, ParameterError, UnknownPortError
-from .ports import DelayedInput, InputPort, OutputPort, PortRef, SameAs
+from .ports import DelayedInput, InputPort, OutputPort, PortRef, SameAs, Unit
 from .sample_time import Constant, Continuous, Inherited, Periodic, SampleTime, TimeLike
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -129,14 +129,14 @@ class LeafBlock(Block):
         self._sample_time: SampleTime = Inherited()
 
     # ----------------------------------------------------------- declarations
-    def declare_input(self, name: str, width: Optional[int] = 1) -> InputPort:
-        """Declare an input port of ``width`` (None: the source's width)."""
+    def declare_input(self, name: str, width: Optional[int] = 1, unit: Optional[str] = None) -> InputPort:
+        """Declare an input port of ``width`` (None: the source's width) and ``unit`` (e.g. ``"N.m"``)."""
         check_name(name, "port")
         if name in self.input_names:
             raise DiagramError("duplicate input port name", block=self.name, port=name)
         if width is not None:
             width = self._check_width(width, name)
-        port = InputPort(name, len(self._inputs), width)
+        port = InputPort(name, len(self._inputs), width, unit)
         self._inputs.append(port)
         self._port_views.clear()
         return port
@@ -147,6 +147,7 @@ class LeafBlock(Block):
         callback: Callable[..., Any],
         width: Union[int, SameAs] = 1,
         depends_on: Union[str, Sequence[str]] = "all",
+        unit: Unit = None,
     ) -> OutputPort:
         """Declare an output port computed by ``callback(t, x, u, p)``.
 
@@ -155,6 +156,9 @@ class LeafBlock(Block):
         depends_on : "all" or sequence of str
             Input ports (names; ``"name@delay"`` for a delayed read) the output
             depends on directly. ``()`` for no feedthrough.
+        unit : str, SameAs, PerSecond, AnyInput or None
+            The output's unit (``"rad"``), or ``SameAs("u")`` / ``PerSecond("u")`` /
+            ``AnyInput()`` to derive it from the inputs' (``docs/blocks.md``, Units).
         """
         check_name(name, "port")
         if name in self.output_names:
@@ -170,7 +174,7 @@ class LeafBlock(Block):
             if isinstance(depends_on, str):
                 depends_on = (depends_on,)
             deps = tuple(self._input_index(n) for n in depends_on)
-        port = OutputPort(name, len(self._outputs), width, callback, deps)
+        port = OutputPort(name, len(self._outputs), width, callback, deps, unit)
         self._outputs.append(port)
         self._port_views.clear()
         return port

@@ -25,15 +25,35 @@ Width = Union[int, None, SameAs]
 
 
 @dataclass(frozen=True)
+class PerSecond:
+    """Unit marker: this port's unit is that of input ``input_name`` per second (``rad`` -> ``rad/s``)."""
+
+    input_name: str
+
+
+@dataclass(frozen=True)
+class AnyInput:
+    """Unit marker: the unit shared by the block's inputs that have one (a Sum of angles is an angle)."""
+
+
+#: A port's unit: a name (``"rad"``, ``"N.m"``, FMI spelling), ``None`` (not declared), or
+#: :class:`SameAs` / :class:`PerSecond` / :class:`AnyInput` (derived from the inputs,
+#: resolved per diagram by :mod:`blockrc.framework.units`).
+Unit = Union[str, None, SameAs, PerSecond, AnyInput]
+
+
+@dataclass(frozen=True)
 class InputPort:
     """A declared input port.
 
-    ``width`` is an int, or ``None`` for "whatever its source provides".
+    ``width`` is an int, or ``None`` for "whatever its source provides";
+    ``unit`` the unit the block expects (documentation, plots), or ``None``.
     """
 
     name: str
     index: int
     width: Optional[int]
+    unit: Optional[str] = None
 
 
 @dataclass(frozen=True)
@@ -51,6 +71,8 @@ class OutputPort:
     depends_on : tuple of int
         Indices (into the block's inputs, delayed inputs numbered after the regular
         ones) of the inputs this output depends on directly (feedthrough).
+    unit : str, SameAs, PerSecond, AnyInput or None
+        The output's unit, or how it follows from the inputs' (see :data:`Unit`).
     """
 
     name: str
@@ -58,6 +80,7 @@ class OutputPort:
     width: Union[int, SameAs]
     callback: Callable[..., Any]
     depends_on: tuple[int, ...]
+    unit: Unit = None
 
 
 @dataclass(frozen=True)

@@ -91,7 +91,7 @@ def pid_scheme(
     """Integral scheme: PID law (17) tracking the exact spline, no learning."""
     hold = case.hold_sequence(case.exact_control_points)
     b = DiagramBuilder(name)
-    src = b.add(SequenceSource("control_points", hold, case.knot_span_s))
+    src = b.add(SequenceSource("control_points", hold, case.knot_span_s, unit="rad"))
     loop = b.add(arm_loop(case, model, "pid", hold, plant=plant))
     b.connect(src.output("y"), loop.input("p"))
     for out in loop.output_names:

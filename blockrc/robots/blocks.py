@@ -61,10 +61,10 @@ class TwoLinkArm(LeafBlock):
         if x0.size != 4:
             raise ParameterError("q0 and qd0 need two entries each", block=name, found=x0.size)
         _declare_arm_parameters(self, params)
-        self.declare_input("tau", 2)
+        self.declare_input("tau", 2, unit="N.m")
         self.declare_continuous_state(x0, self._derivative_cb)
-        self.declare_output("q", lambda t, x, u, p: x.continuous[0:2], width=2, depends_on=())
-        self.declare_output("qd", lambda t, x, u, p: x.continuous[2:4], width=2, depends_on=())
+        self.declare_output("q", lambda t, x, u, p: x.continuous[0:2], width=2, depends_on=(), unit="rad")
+        self.declare_output("qd", lambda t, x, u, p: x.continuous[2:4], width=2, depends_on=(), unit="rad/s")
 
     @staticmethod
     def _derivative_cb(t: Any, x: Any, u: Any, p: Any) -> Any:
@@ -113,12 +113,12 @@ class InverseDynamicsController(LeafBlock):
         pid = law == "pid"
         self.declare_parameter("KP", kp if kp is not None else (PID_KP if pid else PD_KP))
         self.declare_parameter("KV", kv if kv is not None else (PID_KV if pid else PD_KV))
-        for port in ("q", "qd", "q_ref", "qd_ref", "qdd_ref"):
-            self.declare_input(port, 2)
+        for port, unit in (("q", "rad"), ("qd", "rad/s"), ("q_ref", "rad"), ("qd_ref", "rad/s"), ("qdd_ref", "rad/s2")):
+            self.declare_input(port, 2, unit=unit)
         if pid:
             self.declare_parameter("KI", ki if ki is not None else PID_KI)
             self.declare_continuous_state([0.0, 0.0], lambda t, x, u, p: u[2] - u[0])
-        self.declare_output("tau", self._torque(pid), width=2)
+        self.declare_output("tau", self._torque(pid), width=2, unit="N.m")
 
     @staticmethod
     def _torque(pid: bool) -> Any:

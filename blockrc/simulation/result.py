@@ -254,8 +254,21 @@ class SimulationResult:
             frame = pd.concat([frame, pd.DataFrame(self.states.T, columns=self.state_labels)], axis=1)
         return frame
 
+    def unit(self, name: str) -> Optional[str]:
+        """Unit of signal ``name`` as the blocks declare it (``None`` if none is declared)."""
+        from ..framework.units import signal_units
+
+        return signal_units(self.flat).get(self._signal(name).id)
+
     def plot(self, names: Optional[Sequence[str]] = None, ax: Any = None, path: Optional[Union[str, Path]] = None) -> Any:
-        """Plot signals against time (matplotlib); save to ``path`` if given."""
+        """Plot signals against time (matplotlib), one axis per unit; save to ``path`` if given.
+
+        Signals are grouped by their unit (:meth:`unit`): each unit gets its own
+        axis, labelled with it, stacked with a shared time axis; signals without a
+        declared unit share one axis. Each axis has its legend outside the data, to
+        the right. With ``ax`` given, everything goes on that one axis. Returns the
+        axes (one, or an array).
+        """
         import matplotlib
 
         if path is not None:
@@ -263,23 +276,30 @@ class SimulationResult:
         import matplotlib.pyplot as plt
 
         names = list(names) if names is not None else [s.name for s in self.flat.signals if s.leaf >= 0][:8]
-        if ax is None:
-            fig, ax = plt.subplots(figsize=(8, 4.5))
-        else:
-            fig = ax.figure
-        t = self.time
+        groups: dict[Optional[str], list[str]] = {}
         for n in names:
-            v = self[n]
-            for i in range(v.shape[1]):
-                ax.plot(t, v[:, i], label=n if v.shape[1] == 1 else f"{n}[{i}]")
-        ax.set_xlabel("time [s]")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+            groups.setdefault(self.unit(n), []).append(n)
+        order = [u for u in groups if u is not None] + ([None] if None in groups else [])
+        if ax is not None:
+            fig, axes = ax.figure, [ax] * len(order)
+        else:
+            fig, axes_array = plt.subplots(len(order) or 1, 1, figsize=(9, 1.2 + 2.4 * max(len(order), 1)),
+                                           sharex=True, squeeze=False, constrained_layout=True)
+            axes = list(axes_array[:, 0])
+        t = self.time
+        for axis, unit in zip(axes, order):
+            for n in groups[unit]:
+                v = self[n]
+                for i in range(v.shape[1]):
+                    axis.plot(t, v[:, i], label=n if v.shape[1] == 1 else f"{n}[{i}]")
+            axis.set_ylabel(f"[{unit}]" if unit else "(no unit declared)")
+            axis.grid(True, alpha=0.3)
+            axis.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", borderaxespad=0.0)
+        axes[-1].set_xlabel("time [s]")
         if path is not None:
-            fig.tight_layout()
-            fig.savefig(path, dpi=120)
+            fig.savefig(path, dpi=120, bbox_inches="tight")
             plt.close(fig)
-        return ax
+        return axes[0] if len(axes) == 1 else np.array(axes)
 
     def __repr__(self) -> str:
         return f"SimulationResult({len(self.time)} samples, {len(self.flat.signals)} signals, engine={self.engine!r})"

@@ -160,6 +160,7 @@ def add_learning_loop(
     kp: float,
     enable_at_s: float,
     correction_shift: int = 0,
+    unit: Optional[str] = None,
 ) -> LearningLoopPorts:
     """Add the discrete part of Fig. 2 to ``b`` (see :func:`repetitive_control`).
 
@@ -168,7 +169,7 @@ def add_learning_loop(
     ``corrected`` and ``fir``, wired with the synchronising delays of
     :func:`rc_timing`, and returns the ports that meet the plant loop: a diagram
     that keeps the plant outside (an exported controller) uses it as well as
-    :func:`repetitive_control`.
+    :func:`repetitive_control`. ``unit`` is the via-points' unit (plots, exports).
     """
     via = np.atleast_2d(np.asarray(via_points, dtype=float))
     width, n_points = via.shape
@@ -176,8 +177,8 @@ def add_learning_loop(
     h, r_eff = _fir(via, degree, r)
     timing = rc_timing(n_points, degree, r_eff, correction_shift)
     past = np.stack([via[:, (timing.advance - l) % n_points] for l in range(2 * r_eff, 0, -1)])  # oldest first
-    ref_now = b.add(SequenceSource("via_points", via, T))
-    ref_ahead = b.add(SequenceSource("via_points_ahead", via, T, shift=timing.advance))
+    ref_now = b.add(SequenceSource("via_points", via, T, unit=unit))
+    ref_ahead = b.add(SequenceSource("via_points_ahead", via, T, shift=timing.advance, unit=unit))
     sampler = b.add(ZeroOrderHold("sampler", T, width=width))
     err = b.add(Sum("error", "+-", width=width))
     gate = b.add(Enable("enable", T, enable_at_s, width=width))
