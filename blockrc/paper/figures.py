@@ -130,19 +130,33 @@ def plot_trajectories(pid: Trace, rc: Trace, path: Path) -> Path:
 
 
 def plot_errors(pid: Trace, rc: Trace, path: Path, figure: str = "Fig. 6") -> Path:
-    """Fig. 6 / Fig. 8: tracking error ``q*(t) - q(t)`` over all cycles, (a) PID, (b) RC."""
+    """Fig. 6 / Fig. 8: tracking error ``q*(t) - q(t)``, (a) PID, (b) RC, on one y-scale.
+
+    Left: all cycles; right: the last (measured) cycle. Each column shares its
+    y-axis between PID and RC, so the panels compare at a glance (the point of the
+    figure: RC is smaller once it has learned).
+    """
     plt = _pyplot()
-    fig, axes = _two_panels(plt)
-    for ax, trace, letter in zip(axes, (pid, rc), "ab"):
+    fig, axes = plt.subplots(2, 2, figsize=(11.0, 6.2), sharex="col", sharey="col", constrained_layout=True,
+                             gridspec_kw={"width_ratios": [2.2, 1]})
+    for row, trace, letter in zip(axes, (pid, rc), "ab"):
         cycles = trace.t / trace.period_s
+        last = int(round(trace.t[-1] / trace.period_s))
+        tail = cycles >= last - 1 - 1e-12
         for j in range(2):
-            ax.plot(cycles, trace.error[:, j], color=JOINT_COLOURS[j], lw=1.0, label=f"$e_{j + 1}(t)$")
-        ax.set_title(f"({letter}) {SCHEME_TITLES[trace.scheme]}, uncertainty {_uncertainty(trace.gamma)}")
-        ax.set_ylabel("$q^\\star - q$ [rad]")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("$t/\\tau$")
-    fig.suptitle(f"{figure}  Tracking error")
+            row[0].plot(cycles, trace.error[:, j], color=JOINT_COLOURS[j], lw=1.0, label=f"$e_{j + 1}(t)$")
+            row[1].plot(cycles[tail], trace.error[tail, j], color=JOINT_COLOURS[j], lw=1.0)
+        worst = float(np.max(np.abs(trace.error[tail])))
+        row[0].set_title(f"({letter}) {SCHEME_TITLES[trace.scheme]}, uncertainty {_uncertainty(trace.gamma)}")
+        row[1].set_title(f"({letter}) cycle {last}: max |error| {worst:.2e} rad", fontsize=10)
+        row[0].set_ylabel("$q^\\star - q$ [rad]")
+        for ax in row:
+            ax.axhline(0.0, color="k", lw=0.5)
+            ax.grid(True, alpha=0.3)
+        row[0].legend(loc="upper right", fontsize=8)
+    axes[-1][0].set_xlabel("$t/\\tau$")
+    axes[-1][1].set_xlabel("$t/\\tau$ (last cycle)")
+    fig.suptitle(f"{figure}  Tracking error (same scale for both schemes)")
     return _save(fig, path)
 
 
@@ -184,9 +198,10 @@ def plot_sweep(rows: Sequence[dict[str, Any]], path: Path) -> Path:
             if r["scheme"] == scheme:
                 grid[spans.index(float(r["T"])), gammas.index(float(r["gamma"]))] = r["max_error"]
         grids[scheme] = grid
+    grids = {k: 1e3 * g for k, g in grids.items()}  # mrad: the numbers in the cells and the colour bar agree
     values = np.concatenate([g[np.isfinite(g)] for g in grids.values()])
-    norm = LogNorm(vmin=max(float(values.min()), 1e-12), vmax=float(values.max()))
-    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.5), constrained_layout=True, sharey=True)
+    norm = LogNorm(vmin=max(float(values.min()), 1e-9), vmax=float(values.max()))
+    fig, axes = plt.subplots(1, 2, figsize=(14.0, 6.0), constrained_layout=True, sharey=True)
     image = None
     for ax, scheme, letter in zip(axes, ("pid", "rc"), "ab"):
         image = ax.pcolormesh(_edges(gammas), _edges(spans), grids[scheme], norm=norm, cmap="viridis", shading="flat")
@@ -194,14 +209,15 @@ def plot_sweep(rows: Sequence[dict[str, Any]], path: Path) -> Path:
             for k, g in enumerate(gammas):
                 v = grids[scheme][i, k]
                 if np.isfinite(v):
-                    colour = "w" if norm(v) < 0.5 else "k"
-                    ax.text(g, T, f"{1e3 * v:.1f}", ha="center", va="center", fontsize=6, color=colour)
+                    colour = "w" if norm(v) < 0.55 else "k"
+                    ax.text(g, T, f"{v:.3g}" if v < 100 else f"{v:.0f}", ha="center", va="center", fontsize=8.5,
+                            color=colour)
         ax.set_title(f"({letter}) {SCHEME_TITLES[scheme]}")
         ax.set_xlabel("uncertainty $\\gamma$")
         ax.set_xticks(gammas[:: max(1, len(gammas) // 6)])
     axes[0].set_ylabel("knot span $T$ [s]")
     axes[0].set_yticks(spans)
-    fig.colorbar(image, ax=axes, label="max error [rad] (numbers: mrad)")
+    fig.colorbar(image, ax=axes, label="max error [mrad] (the numbers in the cells)")
     fig.suptitle("Fig. 9  Maximum tracking error (10th cycle, max over draws)")
     return _save(fig, path)
 
