@@ -7,7 +7,9 @@
 * :mod:`.nominal_loop` -- the nominal loop of Fig. 3 from the library's blocks.
 * :mod:`.arm_span_map`, :mod:`.periodic_orbit`, :mod:`.lifted_map`,
   :mod:`.convergence` -- the real arm loop of Fig. 2 linearised cycle to cycle.
-* :mod:`.linearize` -- any continuous or discrete diagram as a python-control ``StateSpace``.
+* :mod:`.linearize` -- any continuous, discrete or sampled-data diagram as a python-control ``StateSpace``
+  (:mod:`.sampled_data`: the exact discrete equivalent; :mod:`.loop_opening`: loop transfer functions).
+* :mod:`.report`, :mod:`.report_cache` -- the HTML stability report, its cached paper analysis.
 * :mod:`.plots` -- Nyquist and decay figures.
 
 ``docs/stability.md`` describes the methods.
@@ -15,6 +17,7 @@
 
 from .condition13 import Condition13, KpRange, check_condition_13, kp_range
 from .linearize import linearize
+from .loop_opening import open_loop_at
 from .loop_function import LoopFunction
 
-__all__ = ["Condition13", "KpRange", "LoopFunction", "check_condition_13", "kp_range", "linearize"]
+__all__ = ["Condition13", "KpRange", "LoopFunction", "check_condition_13", "kp_range", "linearize", "open_loop_at"]

@@ -292,3 +292,33 @@ def test_discrete_closed_loop_model_matches_python_control_feedback():
     got = np.ravel(control.frequency_response(sys, w).complex)
     want = np.ravel(control.frequency_response(expected, w).complex)
     assert np.max(np.abs(got - want)) < 1e-12
+
+
+def test_multirate_sampled_data_map_predicts_the_simulation():
+    """demo_multirate (plant, PI at 0.1 s, monitor at 0.25 s offset 0.05 s) is linear: a perturbation of the
+    plant's state evolves, hit after hit, exactly as the lifted discrete equivalent says."""
+    from blockrc import SimulationOptions, simulate
+
+    diagram = load_model("demo_multirate").build()
+    sys = linearize(diagram)
+    flat = diagram.flat
+    hyper = sys.dt
+    assert hyper == pytest.approx(0.5)
+    ticks = [k for k in range(int(round(hyper / float(flat.clock.tick))))
+             if any(flat.clock.hits(r, k) for r in range(len(flat.rates)))]
+    hit_times = [flat.clock.to_time(k) for k in ticks]
+    assert len(sys.output_labels) == 3 * len(hit_times) and sys.output_labels[:3] == ["y@0", "u@0", "y_monitor@0"]
+    options = SimulationOptions(rtol=1e-11, atol=1e-13)
+    base = simulate(diagram, 3 * hyper, options=options)
+    ctx = diagram.create_context()
+    ctx.set_continuous_state("plant", ctx.get_continuous_state("plant") + 0.01)
+    moved = simulate(diagram, 3 * hyper, context=ctx, options=options)
+    z = np.zeros(sys.nstates)
+    z[sys.state_labels.index("demo_multirate/plant")] = 0.01
+    for j in range(3):
+        predicted = (sys.C @ z).reshape(len(hit_times), 3)
+        times = [j * hyper + t for t in hit_times]
+        for column, name in enumerate(("y", "u", "y_monitor")):
+            simulated = (moved.sample(name, times) - base.sample(name, times))[:, 0]
+            np.testing.assert_allclose(simulated, predicted[:, column], atol=1e-9, err_msg=f"{name}, hyperperiod {j}")
+        z = sys.A @ z
