@@ -30,6 +30,9 @@ from blockrc.framework.diagram import DiagramBuilder
 #: Ten cycles of tau = 9 T = 4.5 s.
 STOP_TIME = 45.0
 SIGNALS = ["q", "q_ref", "tau"]
+#: How ``blockrc report`` linearises it: from the control points into the arm loop
+#: (p -> q at the knots is the generator's P(z) of eq. 12 when the model is exact).
+LINEARIZATION = {"input_at": "robot_with_inverse_dynamics.p", "time_s": 0.0, "outputs": ["q"]}
 
 
 def build(
@@ -54,7 +57,7 @@ def build(
     model = case.plant.with_uncertainty(gamma, seed)
     hold = case.hold_sequence(case.exact_control_points)
     b = DiagramBuilder("fig4_arm_inverse_dynamics")
-    points = b.add(SequenceSource("control_points", hold, case.knot_span_s))
+    points = b.add(SequenceSource("control_points", hold, case.knot_span_s, unit="rad"))
     loop = b.add(arm_loop(case, model, law, hold, name="robot_with_inverse_dynamics"))
     b.connect(points.output("y"), loop.input("p"))
     for out in loop.output_names:

@@ -48,6 +48,8 @@ class Integrator(LeafBlock):
         Limits (tunable), ``lower < upper``; ``x0`` must lie between them.
     reset : {"rising", "falling", "both"}, optional
         Adds the ``reset`` input port and the direction of crossings that reset.
+    unit : str, optional
+        Unit of the output (the input's unit times seconds), for plots and exports.
 
     Examples
     --------
@@ -57,7 +59,7 @@ class Integrator(LeafBlock):
 
     def __init__(
         self, name: str, x0: Any = 0.0, *, lower: Optional[Any] = None, upper: Optional[Any] = None,
-        reset: Optional[str] = None,
+        reset: Optional[str] = None, unit: Optional[str] = None,
     ) -> None:
         super().__init__(name)
         x0 = real_vector(x0, name, "x0")
@@ -110,7 +112,7 @@ class Integrator(LeafBlock):
                 update=(lambda t, x, u, p: ca.if_else(p["x0"] >= p["upper"], 1, ca.if_else(p["x0"] <= p["lower"], -1, 0))
                         + 0 * x.discrete) if limited else None,
             )
-        self.declare_output("y", lambda t, x, u, p: x.continuous, width=n, depends_on=())
+        self.declare_output("y", lambda t, x, u, p: x.continuous, width=n, depends_on=(), unit=unit)
 
 
 def _limited_derivative(t: Any, x: Any, u: Any, p: Any) -> Any:
