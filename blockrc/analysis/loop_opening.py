@@ -89,7 +89,7 @@ def _rebuild(diagram: Diagram, path: str, parts: list[str], port_name: str, spec
     if not _has_child(diagram, child_name):
         raise DiagramError("no block at the loop opening's path", block=f"{path}/{child_name}", found=spec,
                            expected=f"one of {[b.name for b in diagram.blocks]}")
-    b = DiagramBuilder(diagram.name)
+    b = DiagramBuilder(diagram.name, derived_from=top)
     replaced: dict[int, Any] = {}
     for block in diagram.blocks:
         if block.name == child_name and len(parts) > 1:

@@ -125,6 +125,10 @@ class DiagramBuilder:
     ----------
     name : str
         The diagram's name (the first part of every block path under it).
+    derived_from : Diagram, optional
+        A built diagram whose (immutable) leaf blocks this builder may reuse, for
+        transforms that rebuild a diagram with a change (a loop opening). Any other
+        leaf block belongs to the one builder it was first added to.
 
     Examples
     --------
@@ -139,8 +143,10 @@ class DiagramBuilder:
     ('y',)
     """
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, *, derived_from: Optional[Diagram] = None) -> None:
         self.name = check_name(name, "diagram")
+        # a transform of a built diagram (e.g. a loop opening) may reuse its immutable leaf blocks
+        self._derived_from = {id(leaf.block) for leaf in derived_from.flat.leaves} if derived_from is not None else set()
         self._blocks: dict[str, Block] = {}
         self._connections: list[Connection] = []
         self._source_of: dict[PortRef, Connection] = {}  # destination -> its connection
@@ -163,7 +169,7 @@ class DiagramBuilder:
             raise DuplicateNameError(
                 "two blocks with the same name", block=f"{self.name}/{block.name}", hint="give each block a unique name"
             )
-        if isinstance(block, LeafBlock):
+        if isinstance(block, LeafBlock) and id(block) not in self._derived_from:
             block._take(self.name, self)
         self._blocks[block.name] = block
         return block

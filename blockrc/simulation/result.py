@@ -55,6 +55,11 @@ class SimulationResult:
         self._s.append(signals)
         self._cache = None
 
+    @property
+    def empty(self) -> bool:
+        """Whether nothing was recorded yet."""
+        return not self._t
+
     def drop_last(self) -> None:
         """Remove the last recorded segment."""
         for seq in (self._t, self._x, self._s):

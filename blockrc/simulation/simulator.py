@@ -275,6 +275,8 @@ class Simulator:
         else:
             raise EventIterationError("time events at one instant did not settle", time=t)
         if t >= stop:
+            if after is None and self.result.empty and self.backend.records_zero_length_runs:
+                after = self.backend.signals_now()  # a run of zero length still shows its values
             if after is not None:  # record the values just after the final events
                 self.backend.record_final(t, after)
             return None
@@ -437,6 +439,9 @@ class NumericBackend:
     backend that runs the same scheduler on CasADi symbols.
     """
 
+    #: A run that ends where it starts records its values once.
+    records_zero_length_runs = True
+
     def __init__(self, sim: Simulator) -> None:
         self.sim = sim
 
@@ -506,6 +511,10 @@ class NumericBackend:
     def _data(self) -> IntervalData:
         t = self.sim.state.t
         return self.sim.interval_data(t, t)
+
+    def signals_now(self) -> np.ndarray:
+        """Every signal at the current time and state."""
+        return self._signals_now()
 
     def _signals_now(self) -> np.ndarray:
         sim = self.sim

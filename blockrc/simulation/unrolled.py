@@ -143,6 +143,8 @@ class _Tracer:
 class _TracingBackend(NumericBackend):
     """The scheduler's evaluation on symbols: inner functions called on MX values."""
 
+    records_zero_length_runs = False
+
     def __init__(self, sim: Simulator, tracer: _Tracer) -> None:
         super().__init__(sim)
         self.tracer = tracer
