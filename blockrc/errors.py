@@ -104,3 +104,30 @@ class FmuError(BlockrcError, RuntimeError):
     """An FMU could not be loaded or returned an error status."""
 
     partial_result: Any = None
+
+
+class SimulationTerminated(BlockrcError):
+    """A block asks to end the run early, at ``time`` (not a failure).
+
+    Raised from a block's callback -- e.g. by an FMU block whose FMU asked to
+    terminate (FMI ``terminateSimulation``) -- with context ``block`` and
+    ``time`` [s], the instant the run ends (at or after the instant being
+    evaluated). The scheduler catches it and ends the run at ``time``: it
+    records the values of that instant (as at a stop time, S7) and returns the
+    result, with no further events. The block issues a
+    :class:`SimulationWarning` before raising, so the early end is never silent.
+
+    Attributes
+    ----------
+    time : float
+        When the run ends [s].
+    """
+
+    def __init__(self, message: str, *, time: float, **context: Any) -> None:
+        super().__init__(message, time=time, **context)
+        self.time = float(time)
+
+
+class SimulationWarning(UserWarning):
+    """Something in a run the user should know about, that is not an error
+    (a component ended the run early, a result file will be very large, ...)."""

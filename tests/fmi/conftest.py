@@ -41,3 +41,13 @@ def model_fmus():
     """{name: path} of the fixture models (``bouncing_ball``, ``stair``, ``terminate``,
     ``feedthrough``, ``discrete_types``; ``_fmi2`` and ``_fmi3``; ME and CS in each)."""
     return model_fixtures().build_model_fmus()
+
+
+@pytest.fixture(autouse=True)
+def _fmi2_log_proxy():
+    """After each test, point FMPy's FMI 2 logger proxy back at a logger that lives as long
+    as the process (a test that runs ``fmpy.simulate_fmu(..., logger=f)`` leaves it at a freed one)."""
+    yield
+    from blockrc.fmi.importing.instance import claim_fmi2_log_proxy
+
+    claim_fmi2_log_proxy()

@@ -104,8 +104,9 @@ def test_ports_and_parameters_from_the_model_description(fmus, name):
     assert block.inputs[0].width == 2 and block.outputs[0].width == 2
     assert block.outputs[0].depends_on == ()  # y depends on the states only
     params = block.parameters
-    assert sorted(params) == ["T", "fail_time", "k", "nan_time"]
+    assert sorted(params) == ["T", "fail_status", "fail_time", "k", "nan_time"]  # the Integer one too
     np.testing.assert_array_equal(params["T"], [0.5, 2.0])
+    assert float(params["fail_status"]) == 3.0
     assert float(params["k"]) == 1.0
     assert block.n_states == 2
     expected = {"lag_fmi2": ["u[1]", "u[2]"], "lag_fmi3": ["u"]}[name]

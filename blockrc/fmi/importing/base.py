@@ -83,19 +83,18 @@ class FmuBlockBase(LeafBlock):
                 "port map names variables that are not all inputs or all outputs of the FMU", block=name, fmu=label,
                 port=unplaced, expected=f"inputs {[v.name for v in ins][:12]} or outputs {[v.name for v in outs][:12]}",
             )
-        self.input_groups = group_variables(ins, label, "input", in_map)
-        bad = [g.name for g in self.input_groups if not g.is_real]
-        if bad:
-            raise FmuError(
-                "the FMU has inputs that are not real-valued", block=name, fmu=label, port=bad,
-                expected="Real / Float64 inputs", hint="blockrc signals are real vectors",
-            )
+        in_groups = group_variables(ins, label, "input", in_map)
         out_groups = group_variables(outs, label, "output", out_map)
-        self.output_groups = [g for g in out_groups if g.is_real]
-        #: Outputs left out because they are not real-valued.
-        self.skipped_outputs = [g.name for g in out_groups if not g.is_real]
+        #: Input ports: numeric input groups (real, integer, boolean, enumeration).
+        self.input_groups = [g for g in in_groups if g.is_numeric]
+        #: Output ports: numeric output groups.
+        self.output_groups = [g for g in out_groups if g.is_numeric]
+        #: Inputs and outputs that are not signals (String, Binary, Clock): ``{port name: group}``.
+        self._unsupported = {g.name: g for g in in_groups + out_groups if not g.is_numeric}
+        #: Outputs left out because they are not numeric.
+        self.skipped_outputs = [g.name for g in out_groups if not g.is_numeric]
         groups = group_variables(pars, label, "parameter")
-        self.parameter_groups = [g for g in groups if g.is_real]
+        self.parameter_groups = [g for g in groups if g.is_numeric]
         self._fixed_settings: Settings = []
         self._start_settings: Settings = []
         defaults = {g.name: g.start() for g in self.parameter_groups}
@@ -103,14 +102,14 @@ class FmuBlockBase(LeafBlock):
             if defaults[g.name] is None:
                 raise FmuError("a parameter has no start value", block=name, fmu=label, parameter=g.name)
         by_var = {v.name: g for g in groups for v in g.variables}
-        other = {g.name: g for g in groups if not g.is_real}
+        other = {g.name: g for g in groups if not g.is_numeric}
         for key, value in (parameters or {}).items():
             if self._set_default(defaults, by_var, key, value):
                 continue
             if key in other or key in by_var:
                 g = other.get(key) or by_var[key]
                 single = g if key in other else VariableGroup(key, (self._variables[key],), 1)
-                self._fixed_settings.append((single, [value] if g.type_name == "String" else self._values(key, value, single.width)))
+                self._fixed_settings.append((single, self._setting(key, value, single)))
                 continue
             raise FmuError(
                 "no such parameter in the FMU", block=name, fmu=label, parameter=key,
@@ -122,7 +121,7 @@ class FmuBlockBase(LeafBlock):
             g = self._group_of(key)
             if any(v.variability == "constant" for v in g.variables):
                 raise FmuError("a constant variable has no settable start value", block=name, fmu=label, parameter=key)
-            self._start_settings.append((g, [value] if g.type_name == "String" else self._values(key, value, g.width)))
+            self._start_settings.append((g, self._setting(key, value, g)))
         for g in self.parameter_groups:
             value = defaults[g.name]
             self.declare_parameter(g.name, value if g.width > 1 or len(g.variables) > 1 else value[0])
@@ -135,7 +134,7 @@ class FmuBlockBase(LeafBlock):
             defaults[key] = self._values(key, value, defaults[key].size)
             return True
         g = by_var.get(key)
-        if g is None or not g.is_real:
+        if g is None or not g.is_numeric:
             return False
         if g.width != len(g.variables):
             raise FmuError("set an array parameter by its name", block=self.name, fmu=self.archive.label, parameter=key)
@@ -143,8 +142,22 @@ class FmuBlockBase(LeafBlock):
         defaults[g.name][g.variable_names.index(key)] = float(value)
         return True
 
+    def _setting(self, key: str, value: Any, group: VariableGroup) -> Any:
+        """A fixed setting's value in the form :meth:`FmuInstance.set_group` takes."""
+        if group.kind == "string":
+            return [str(v) for v in ([value] if isinstance(value, str) else value)]
+        if group.kind == "binary":
+            return [bytes(v) for v in ([value] if isinstance(value, (bytes, bytearray)) else value)]
+        if not group.is_numeric:
+            raise FmuError(
+                f"blockrc cannot set a {group.type_name} variable", block=self.name, fmu=self.archive.label,
+                parameter=key, variable=group.variable_names,
+                expected="a Real, Integer, Boolean, Enumeration, String or Binary variable",
+            )
+        return self._values(key, value, group.width)
+
     def _group_of(self, key: str) -> VariableGroup:
-        for g in self.input_groups + self.output_groups + self.parameter_groups:
+        for g in self.input_groups + self.output_groups + self.parameter_groups + list(self._unsupported.values()):
             if g.name == key:
                 return g
         if key in self._variables:
@@ -168,6 +181,35 @@ class FmuBlockBase(LeafBlock):
             raise FmuError("value has the wrong size", block=self.name, fmu=self.archive.label, parameter=key,
                            expected=f"{width} values", found=f"{arr.size} values")
         return arr
+
+    # ------------------------------------------------------------ ports
+    @property
+    def unsupported_variables(self) -> dict[str, str]:
+        """Inputs and outputs that are not signals: ``{variable name: FMI type}``."""
+        return {v.name: g.type_name for g in self._unsupported.values() for v in g.variables}
+
+    def _refuse_unsupported(self, name: str, direction: str) -> None:
+        g = self._unsupported.get(name) or next(
+            (g for g in self._unsupported.values() if name in g.variable_names), None)
+        if g is None or g.variables[0].causality != direction:
+            return
+        raise FmuError(
+            f"the FMU's {direction} {g.variable_names[0]!r} is a {g.type_name} variable, which a blockrc signal cannot carry",
+            block=self.name, fmu=self.archive.label, port=name, found=f"{g.type_name} {direction}",
+            expected=f"a Real, Integer, Boolean or Enumeration {direction}",
+            hint=("leave it unconnected: it keeps its start value (start_values={...} sets it)" if direction == "input"
+                  else "leave it unconnected"),
+        )
+
+    def input(self, name: str) -> Any:
+        """Reference to input port ``name``; a String, Binary or Clock input raises, naming it."""
+        self._refuse_unsupported(name, "input")
+        return super().input(name)
+
+    def output(self, name: str) -> Any:
+        """Reference to output port ``name``; a String, Binary or Clock output raises, naming it."""
+        self._refuse_unsupported(name, "output")
+        return super().output(name)
 
     def run_settings(self, p: Mapping[str, Any]) -> Settings:
         """Everything set before initialisation: fixed settings, start values, parameters ``p``."""

@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+import ctypes
 import itertools
+import warnings
+import weakref
 from fractions import Fraction
-from typing import Any, Mapping, Optional
+from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
+from ...errors import SimulationTerminated, SimulationWarning
 from ...framework.sample_time import TimeLike, to_fraction
-from .base import FmuBlockBase
+from .base import FmuBlockBase, feedthrough_ports
 from .errors import FmuError
-from .instance import FmuInstance
+from .instance import FmuInstance, OutputReader
 from .lifetime import current_run
-from .variables import PortMap
+from .variables import PortMap, VariableGroup
 
 _RUN_IDS = itertools.count(1)
 
@@ -23,26 +27,29 @@ class CoSimulationFmu(FmuBlockBase):
 
     Ports
     -----
-    one input per input group of the model description (``u[1]``, ``u[2]`` ->
-    ``u``, width 2; FMI 3 arrays keep their size), one output per real output
-    group. Outputs have no direct feedthrough.
+    one input per numeric input group of the model description (``u[1]``,
+    ``u[2]`` -> ``u``, width 2; FMI 3 arrays keep their size), one output per
+    numeric output group. An output feeds through the inputs its
+    ``ModelStructure`` entry lists (none listed: all), unless
+    ``direct_feedthrough=False``.
 
     Equations
     ---------
     At each hit ``t_k = offset + k h`` (``h`` the communication period):
 
-    * the outputs are ``y_k = y(t_k)``, the FMU's outputs at the end of the step
-      that ended at ``t_k`` (at the first hit: after initialisation);
-    * then the inputs are sampled, ``u_k = u(t_k)`` (after every upstream block
-      was evaluated at ``t_k``), set, and ``doStep(t_k, h)`` advances the FMU to
+    * the outputs are ``y_k``: an output with feedthrough is read after setting
+      ``u_k = u(t_k)``, ``y_k = g(x_k, u_k)``; an output without feedthrough is
+      the FMU's output after the step that ended at ``t_k``;
+    * then the inputs are sampled, ``u_k`` (after every upstream block was
+      evaluated at ``t_k``), set, and ``doStep(t_k, h)`` advances the FMU to
       ``t_{k+1}``.
 
-    Between hits the outputs are held (``y(t) = y_k`` for ``t_k <= t < t_{k+1}``).
-    So the FMU sees its inputs as a zero-order hold of period ``h`` and blockrc
-    sees its outputs delayed by nothing and held for one period -- the standard
-    Jacobi co-simulation step. An input that changes inside a communication step
-    is seen only at the next hit: that is the communication-step error, of
-    order ``h`` for a continuous input.
+    At the first hit the run's own instance is initialised with the actual
+    inputs ``u(t_0)`` and the outputs are read from it. Between hits the outputs
+    are held (``y(t) = y_k`` for ``t_k <= t < t_{k+1}``). An input that changes
+    inside a communication step is seen only at the next hit: that is the
+    communication-step error, of order ``h`` for a continuous input (order
+    ``h^2`` with ``interpolate_inputs``).
 
     Timing: periodic(``communication_period_s``, ``offset_s``). The FMU's start
     time is its first hit.
@@ -60,27 +67,42 @@ class CoSimulationFmu(FmuBlockBase):
         Offset of the first hit [s].
     parameters, start_values, port_map, build_from_sources
         See :class:`~blockrc.fmi.importing.base.FmuBlockBase`.
+    direct_feedthrough : bool, optional
+        ``False`` declares every output without feedthrough (each output at
+        ``t_k`` is then the FMU's output after the previous step; breaks loops
+        through FMUs that over-declare dependencies). Default: from the
+        ``ModelStructure``.
+    interpolate_inputs : bool
+        Set the first derivative of every real input before each step
+        (``fmi2SetRealInputDerivatives``, estimated from the last two samples),
+        so the FMU extrapolates its inputs linearly over the step. Needs an
+        FMI 2 FMU that declares ``canInterpolateInputs``.
 
     Notes
     -----
     The discrete state is ``[run, y]``: ``run`` numbers the run's FMU instance
-    (0 before the first step), ``y`` the outputs after the last step. Each run
-    (each Simulator) instantiates the FMU at its first hit and frees it when the
-    run ends or the FMU fails, so two contexts of one diagram never share an
-    instance.
+    (0 before the first step, negative once the FMU has asked to end the run),
+    ``y`` the outputs after the last step. Each run (each Simulator) has its
+    own instance, created at its first hit and freed when the run ends or the
+    FMU fails, so two contexts of one diagram never share an instance. When the
+    FMU asks to terminate, the block issues a
+    :class:`~blockrc.errors.SimulationWarning` and raises
+    :class:`~blockrc.errors.SimulationTerminated` with the time reached.
     """
 
     def __init__(
         self, name: str, fmu: Any, communication_period_s: Optional[TimeLike] = None, offset_s: TimeLike = 0, *,
         parameters: Optional[Mapping[str, Any]] = None, start_values: Optional[Mapping[str, Any]] = None,
         port_map: Optional[PortMap] = None, build_from_sources: bool = False,
+        direct_feedthrough: Optional[bool] = None, interpolate_inputs: bool = False,
     ) -> None:
         super().__init__(
             name, fmu, "cs", parameters=parameters, start_values=start_values, port_map=port_map,
             build_from_sources=build_from_sources,
         )
+        md = self.archive.model_description
         if communication_period_s is None:
-            de = self.archive.model_description.defaultExperiment
+            de = md.defaultExperiment
             if de is None or de.stepSize is None:
                 raise FmuError(
                     "no communication period given and the FMU has no default step size", block=name,
@@ -89,83 +111,242 @@ class CoSimulationFmu(FmuBlockBase):
             communication_period_s = str(de.stepSize)
         self.period = to_fraction(communication_period_s, "communication period")
         self.offset = to_fraction(offset_s, "offset")
+        self.interpolate_inputs = bool(interpolate_inputs)
+        if self.interpolate_inputs and not (self.archive.fmi_major == 2 and md.coSimulation.canInterpolateInputs):
+            raise FmuError(
+                "the FMU cannot interpolate its inputs", block=name, fmu=self.archive.label, parameter="interpolate_inputs",
+                expected="an FMI 2 Co-Simulation FMU with canInterpolateInputs=\"true\"",
+                found=f"FMI {self.archive.fmi_major}, canInterpolateInputs={md.coSimulation.canInterpolateInputs}",
+            )
         for g in self.input_groups:
             self.declare_input(g.name, g.width)
         self._out_slices = {}
         k = 1
-        self._out_vrs: list[int] = []
         for g in self.output_groups:
             self._out_slices[g.name] = slice(k, k + g.width)
-            self._out_vrs += g.value_references
             k += g.width
         self._n_out = k - 1
+        names = [g.name for g in self.input_groups]
+        self._feed: dict[str, list[int]] = {}
+        for g in self.output_groups:
+            deps = feedthrough_ports(md, g, self.input_groups) if direct_feedthrough is not False else ()
+            self._feed[g.name] = [names.index(d) for d in deps]
+        self._start_inputs = [g.start() for g in self.input_groups]
         self._initial: dict[bytes, np.ndarray] = {}
+        #: (run id(), parameter key) -> the run number of an instance created for the first hit's outputs
+        self._first_hit: dict[tuple[int, bytes], int] = {}
         y0 = self._initial_outputs(self.parameters)
         self.declare_discrete_state(np.concatenate([[0.0], y0]))
         for g in self.output_groups:
-            self.declare_output(g.name, self._output_callback(g.name), width=g.width, depends_on=())
+            feed = self._feed[g.name]
+            self.declare_output(g.name, self._output_callback(g.name, feed), width=g.width,
+                                depends_on=tuple(names[j] for j in feed))
         self.declare_periodic_update(self.period, self.offset, self._fmu_update)
 
     # ------------------------------------------------------------ callbacks
-    def _output_callback(self, port: str) -> Any:
+    def _output_callback(self, port: str, feed: list[int]) -> Any:
         sl = self._out_slices[port]
+        group = next(g for g in self.output_groups if g.name == port)
 
         def output(t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
             xd = x.discrete
-            if xd[0] == 0.0:
-                return self._initial_outputs(p)[sl.start - 1: sl.stop - 1]
-            return xd[sl]
+            run = xd[0]
+            if run == 0.0:
+                return self._first_outputs(t, u, p)[sl.start - 1: sl.stop - 1]
+            if run < 0.0 or not feed:
+                return xd[sl]
+            inst = self._instance_of(int(run), t)
+            try:
+                self._set_inputs(inst, u, feed)
+                channel = inst.cache.get(port)
+                if channel is None:
+                    channel = inst.cache[port] = OutputReader(inst, [group])
+                y = channel.get(inst)
+                inst.fail_non_finite(inst.get_real_function, y, "output", t)
+            except FmuError:
+                self._runs.release(int(run))
+                raise
+            return y
 
         return output
 
     def _fmu_update(self, t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
         xd = x.discrete
         run = int(xd[0])
+        if run < 0:
+            self._end_run(t, t)
         if run == 0:
-            run = next(_RUN_IDS)
-            inst = self._runs.add(run, lambda: self._start(t, u, p), current_run())
+            run, inst = self._adopt_first_instance(t, u, p)
         else:
-            inst = self._runs.get(run)
-            if inst is None:
-                raise FmuError(
-                    "the FMU instance of this run was already freed", block=self.name, fmu=self.archive.label, time=t,
-                    hint="a run cannot continue after its FMU failed or after block.close()",
-                )
-            self._set_inputs(inst, u)
-        h = self._next_hit(t) - t
+            inst = self._instance_of(run, t)
         try:
-            inst.do_step(t, h)
-            y = inst.get_real(self._out_vrs, self._n_out)
-            inst.fail_non_finite(inst.get_real_function, y, "output after doStep", t + h)
+            self._set_inputs(inst, u, range(len(self.input_groups)))
+            h = self._next_hit(t) - t
+            if self.interpolate_inputs:
+                self._set_input_derivatives(inst, t, u)
+            reached = inst.do_step(t, h)
+            y = inst.cache["outputs"].get(inst)
+            inst.fail_non_finite(inst.get_real_function, y, "output after doStep", t + h if reached is None else reached)
         except FmuError:
             self._runs.release(run)
             raise
-        return np.concatenate([[float(run)], y])
+        if reached is None:
+            return np.concatenate([[float(run)], y])
+        self._runs.release(run)  # terminate + freeInstance: the FMU asked to end
+        if reached < t + h - 1e-9 * max(h, abs(t)):
+            self._end_run(t, reached)  # it stopped inside the step: the run ends there
+        return np.concatenate([[-float(run)], y])  # shown at the next hit, where the run ends
 
-    # ------------------------------------------------------------ helpers
-    def _start(self, t: float, u: Any, p: Mapping[str, Any]) -> FmuInstance:
-        inst = self.new_instance()
-        settings = self.run_settings(p) + [(g, np.asarray(v, float)) for g, v in zip(self.input_groups, u)]
-        inst.initialize(t, settings)
+    # ------------------------------------------------------------ instances
+    def _first_key(self, p: Mapping[str, Any]) -> tuple[Optional[Any], tuple[int, bytes]]:
+        owner = current_run()
+        return owner, (id(owner), self.parameter_key(p))
+
+    def _first_inputs(self, u: Sequence[Any]) -> list[np.ndarray]:
+        """The inputs to initialise with: the actual ones, a not-yet-evaluated (NaN) port at its start value."""
+        out = []
+        for j, g in enumerate(self.input_groups):
+            value = np.asarray(u[j], dtype=float).reshape(-1) if j < len(u) else np.full(g.width, np.nan)
+            if not np.all(np.isfinite(value)) and self._start_inputs[j] is not None:
+                value = self._start_inputs[j]
+            out.append(value)
+        return out
+
+    @staticmethod
+    def _signature(t: float, inputs: Sequence[np.ndarray]) -> bytes:
+        return np.asarray([t], dtype=float).tobytes() + b"".join(np.asarray(v, dtype=float).tobytes() for v in inputs)
+
+    def _first_outputs(self, t: float, u: Sequence[Any], p: Mapping[str, Any]) -> np.ndarray:
+        """Outputs at the first hit, from the run's instance initialised with the inputs at ``t``.
+
+        Before the first hit (``t`` is not a hit: offset > 0, S4) they are the
+        outputs after initialisation with the inputs' start values.
+        """
+        if not self._is_hit(t):
+            return self._initial_outputs(p)
+        owner, key = self._first_key(p)
+        inputs = self._first_inputs(u)
+        signature = self._signature(t, inputs)
+        run = self._first_hit.get(key)
+        inst = self._runs.get(run) if run is not None else None
+        if inst is not None and inst.cache["initialised_with"] == signature:
+            return inst.cache["first_outputs"]
+        if run is not None:
+            self._runs.release(run)  # initialised with other inputs: start again with these
+        run = next(_RUN_IDS)
+        try:
+            inst = self._runs.add(run, lambda: self._start(t, inputs, p), owner)
+        except FmuError:
+            if any(np.any(v != 0.0) for v in inputs):
+                raise
+            # inputs all zero: the scheduler's values before the first hit (S4); an FMU that refuses
+            # zero inputs shows its outputs after initialisation with their start values instead
+            return self._initial_outputs(p)
+        if owner is None:  # outside a run: a throwaway instance
+            try:
+                return inst.cache["first_outputs"]
+            finally:
+                self._runs.release(run)
+        self._first_hit[key] = run
+        weakref.finalize(owner, self._first_hit.pop, key, None)
+        return inst.cache["first_outputs"]
+
+    def _adopt_first_instance(self, t: float, u: Sequence[Any], p: Mapping[str, Any]) -> tuple[int, FmuInstance]:
+        """The run's instance at its first step: the one the outputs came from, if initialised with these inputs."""
+        owner, key = self._first_key(p)
+        inputs = self._first_inputs(u)
+        run = self._first_hit.pop(key, None)
+        inst = self._runs.get(run) if run is not None else None
+        if inst is not None and inst.cache["initialised_with"] == self._signature(t, inputs):
+            return run, inst  # type: ignore[return-value]
+        if run is not None:
+            self._runs.release(run)
+        run = next(_RUN_IDS)
+        return run, self._runs.add(run, lambda: self._start(t, inputs, p), owner)
+
+    def _instance_of(self, run: int, t: float) -> FmuInstance:
+        inst = self._runs.get(run)
+        if inst is None:
+            raise FmuError(
+                "the FMU instance of this run was already freed", block=self.name, fmu=self.archive.label, time=t,
+                hint="a run cannot continue after its FMU failed or after block.close()",
+            )
         return inst
 
-    def _set_inputs(self, inst: FmuInstance, u: Any) -> None:
-        for g, value in zip(self.input_groups, u):
-            inst.set_real(g.value_references, np.asarray(value, dtype=float).reshape(-1))
+    def _start(self, t: float, inputs: Sequence[np.ndarray], p: Mapping[str, Any]) -> FmuInstance:
+        """A new instance, initialised at ``t`` with the parameters ``p`` and ``inputs``; outputs read."""
+        inst = self.new_instance()
+        try:
+            settings = self.run_settings(p) + list(zip(self.input_groups, inputs))
+            inst.initialize(t, settings)
+            cache = inst.cache
+            cache["inputs"] = [inst.channel([g]) for g in self.input_groups]
+            cache["outputs"] = OutputReader(inst, self.output_groups)
+            for j, value in enumerate(inputs):
+                cache[("u", j)] = np.asarray(value, dtype=float).tobytes()
+            y = cache["outputs"].get(inst)
+            inst.fail_non_finite(inst.get_real_function, y, "output after initialisation", t)
+        except BaseException:
+            inst.release()
+            raise
+        cache["first_outputs"] = y
+        cache["initialised_with"] = self._signature(t, inputs)
+        return inst
+
+    # ------------------------------------------------------------ helpers
+    def _set_inputs(self, inst: FmuInstance, u: Sequence[Any], ports: Any) -> None:
+        """Set the inputs ``ports`` that changed since they were last set."""
+        cache = inst.cache
+        channels = cache["inputs"]
+        for j in ports:
+            value = u[j]
+            raw = value.tobytes() if isinstance(value, np.ndarray) else np.asarray(value, dtype=float).tobytes()
+            if cache[("u", j)] != raw:
+                channels[j].set(inst, np.asarray(value, dtype=float).reshape(-1), self.input_groups[j].name)
+                cache[("u", j)] = raw
+
+    def _set_input_derivatives(self, inst: FmuInstance, t: float, u: Sequence[Any]) -> None:
+        """``fmi2SetRealInputDerivatives``: first derivatives from the last two samples (0 at the first step)."""
+        cache = inst.cache
+        real = [j for j, g in enumerate(self.input_groups) if g.kind == "real"]
+        if not real:
+            return
+        now = np.concatenate([np.asarray(u[j], dtype=float).reshape(-1) for j in real])
+        if "derivatives" not in cache:
+            vrs = [vr for j in real for vr in self.input_groups[j].value_references]
+            arrays = ((ctypes.c_uint32 * len(vrs))(*vrs), (ctypes.c_int * len(vrs))(*([1] * len(vrs))),
+                      (ctypes.c_double * len(vrs))())
+            cache["derivatives"] = (arrays, np.ctypeslib.as_array(arrays[2]))
+            cache["last_sample"] = (t, now)
+        (vr_array, order, values), view = cache["derivatives"]
+        t_last, last = cache["last_sample"]
+        view[:] = (now - last) / (t - t_last) if t > t_last else 0.0
+        cache["last_sample"] = (t, now)
+        inst.call(inst.fmu.fmi2SetRealInputDerivatives, inst.fmu.component, vr_array, len(view), order, values, time=t)
+
+    def _end_run(self, t: float, reached: float) -> None:
+        """Warn and raise :class:`SimulationTerminated`: the FMU asked to end the run at ``reached``."""
+        message = f"the FMU asked to end the simulation at t = {reached!r} s"
+        warnings.warn(SimulationWarning(f"{message} (block {self.name!r}, FMU {self.archive.label}); the run ends there"),
+                      stacklevel=2)
+        raise SimulationTerminated(message, block=self.name, fmu=self.archive.label, time=reached)
+
+    def _is_hit(self, t: float) -> bool:
+        k = round((Fraction(t) - self.offset) / self.period)
+        return k >= 0 and float(self.offset + k * self.period) == t
 
     def _next_hit(self, t: float) -> float:
         k = round((Fraction(t) - self.offset) / self.period)
         return float(self.offset + (k + 1) * self.period)
 
     def _initial_outputs(self, p: Mapping[str, Any]) -> np.ndarray:
-        """Outputs after initialisation (inputs at their start values), per parameter set."""
+        """Outputs after initialisation with the inputs' start values, per parameter set (before the first hit)."""
         key = self.parameter_key(p)
         if key not in self._initial:
-            inst = self.new_instance()
+            inputs = [s if s is not None else np.zeros(g.width) for s, g in zip(self._start_inputs, self.input_groups)]
+            inst = self._start(float(self.offset), inputs, p)
             try:
-                inst.initialize(float(self.offset), self.run_settings(p))
-                y = inst.get_real(self._out_vrs, self._n_out)
-                inst.fail_non_finite(inst.get_real_function, y, "initial output", float(self.offset))
+                y = inst.cache["first_outputs"]
             finally:
                 inst.release()
             if len(self._initial) > 16:

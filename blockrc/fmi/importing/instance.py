@@ -1,7 +1,7 @@
 """One FMU instance on top of FMPy, with every failure turned into an FmuError.
 
 :class:`FmuInstance` wraps FMPy's ``FMU2Model``, ``FMU2Slave``, ``FMU3Model`` and
-``FMU3Slave`` behind one small interface (set/get reals, initialise, step,
+``FMU3Slave`` behind one small interface (set/get values, initialise, step,
 derivatives). Every FMI call goes through :meth:`FmuInstance.call`: FMPy raises
 ``FMICallException`` for a status worse than warning, which becomes a
 :class:`~blockrc.fmi.importing.errors.FmuRunError` naming the FMU, the FMI
@@ -9,6 +9,13 @@ function, the status and the simulation time -- after the instance is released
 as the standard allows (after error or discard: ``freeInstance``; after fatal:
 no further call, the instance is abandoned). A normal release calls
 ``terminate`` then ``freeInstance``.
+
+Values that are set or read at every step go through a :class:`Channel`: the
+value references, one ``ctypes`` buffer and a numpy view on it are prepared
+once, and FMPy's low-level functions (``fmi2SetReal(component, vr, nvr,
+value)``, ...) are called with them, so a step builds no new arrays. The
+conversion between blockrc's floats and the FMU's types happens there
+(:func:`~blockrc.fmi.importing.variables.to_fmu`).
 """
 
 from __future__ import annotations
@@ -19,6 +26,8 @@ import weakref
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
+from fmpy import fmi2 as _fmi2_types
+from fmpy import fmi3 as _fmi3_types
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import (
     FMU2Model,
@@ -34,17 +43,58 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from .archive import FmuArchive
 from .errors import STATUS_NAMES, FmuError, FmuRunError, status_name
-from .variables import VariableGroup
+from .variables import VariableGroup, integer_range, to_fmu
 
 _CLASSES = {(2, "me"): FMU2Model, (2, "cs"): FMU2Slave, (3, "me"): FMU3Model, (3, "cs"): FMU3Slave}
-_FMI2_SETTERS = {"Real": "setReal", "Integer": "setInteger", "Enumeration": "setInteger", "Boolean": "setBoolean", "String": "setString"}
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
+#: Returned by :meth:`FmuInstance.call` for fmiDiscard when the caller accepts it.
+DISCARD = object()
+_FMI2_DISCARD = 2
 
 #: Instances created and not yet released (for diagnostics and tests).
 _LIVE: set[int] = set()
 _NUMBERS = itertools.count(1)
 #: Open instances per (FMU file, interface), for ``canBeInstantiatedOnlyOncePerProcess``.
 _OPEN_BY_FILE: dict[tuple[str, str], int] = {}
+
+
+#: Instance number -> WeakMethod recording its log messages (FMI 2).
+_FMI2_LOG_TARGETS: dict[int, Any] = {}
+
+
+def _fmi2_dispatch(env: Any, name: Any, status: int, category: Any, message: bytes) -> None:
+    target = _FMI2_LOG_TARGETS.get(env) if env else None
+    record = target() if target is not None else None
+    if record is None:
+        _fmi2_types.printLogMessage(env, name, status, category, message)
+    else:
+        record(status, message)
+
+
+#: The one FMI 2 logger of blockrc's instances; never freed (FMPy's proxy may call it at any time).
+_FMI2_LOGGER = fmi2CallbackLoggerTYPE(_fmi2_dispatch)
+_CLAIM: list[Any] = []
+
+
+def claim_fmi2_log_proxy() -> None:
+    """Make :data:`_FMI2_LOGGER` the target of FMPy's FMI 2 logger proxy.
+
+    FMPy's proxy forwards every formatted FMI 2 message to the logger last
+    registered with it. ``fmpy.simulate_fmu(..., logger=f)`` registers a logger
+    that is freed when the call returns, and the next FMU message through the
+    proxy then jumps into freed memory. Claiming the proxy for blockrc's
+    process-long dispatcher (which passes other FMUs' messages to FMPy's
+    ``printLogMessage``) closes that hole; blockrc claims it at every FMI 2
+    instantiation.
+    """
+    try:
+        from fmpy.logging import addLoggerProxy
+    except Exception:  # noqa: BLE001 - no proxy library: nothing to claim
+        return
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = _FMI2_LOGGER
+    addLoggerProxy(ctypes.byref(callbacks))
+    _CLAIM[:] = [callbacks]
 
 
 def live_instances() -> int:
@@ -71,6 +121,7 @@ class _Handle:
             return
         self.released = True
         _LIVE.discard(self.number)
+        _FMI2_LOG_TARGETS.pop(self.number, None)
         _OPEN_BY_FILE[self.key] -= 1
         if not self.instantiated:
             return
@@ -84,6 +135,109 @@ class _Handle:
                 self.fmu.freeInstance()
             except Exception:  # noqa: BLE001
                 pass
+
+
+def _step_text(t: float, h: float) -> str:
+    return f"doStep from {t!r} s to {t + h!r} s"
+
+
+def api_type(type_name: str, fmi_major: int) -> str:
+    """The type in the name of the FMI function that sets/gets ``type_name``
+    (``Enumeration``: FMI 2 ``Integer``, FMI 3 ``Int64``)."""
+    if type_name == "Enumeration":
+        return "Integer" if fmi_major == 2 else "Int64"
+    return type_name
+
+
+class Channel:
+    """Set or read the values of variable groups of one FMI type, with buffers prepared once.
+
+    Parameters
+    ----------
+    inst : FmuInstance
+        The instance whose FMPy object is called.
+    groups : sequence of VariableGroup
+        Numeric groups, all of one FMI type; their values are concatenated in order.
+
+    Notes
+    -----
+    Holds no reference to ``inst`` (it is passed to :meth:`set` and :meth:`get`),
+    so an instance's cache may keep its channels.
+    """
+
+    __slots__ = ("type_name", "kind", "width", "names", "_major", "_view", "_args", "_setter", "_getter", "_keep")
+
+    def __init__(self, inst: "FmuInstance", groups: Sequence[VariableGroup]) -> None:
+        self.type_name = groups[0].type_name
+        self.kind = groups[0].kind
+        self._major = major = inst.major
+        vrs = [vr for g in groups for vr in g.value_references]
+        self.width = sum(g.width for g in groups)
+        self.names = [n if g.width == len(g.variables) else f"{n}[{i}]" for g in groups for n in g.variable_names
+                      for i in range(1, (g.width // len(g.variables)) + 1)]
+        api = api_type(self.type_name, major)
+        types = _fmi2_types if major == 2 else _fmi3_types
+        ctype = getattr(types, f"fmi{major}{'Real' if api == 'Real' else api}")
+        vr_array = (ctypes.c_uint32 * len(vrs))(*vrs)
+        buffer = (ctype * self.width)()
+        self._view = np.ctypeslib.as_array(buffer)
+        self._keep = (vr_array, buffer)
+        fmu = inst.fmu
+        self._args = (fmu.component, vr_array, len(vrs), buffer) + ((self.width,) if major == 3 else ())
+        self._setter = getattr(fmu, f"fmi{major}Set{api}")
+        self._getter = getattr(fmu, f"fmi{major}Get{api}")
+
+    def set(self, inst: "FmuInstance", values: np.ndarray, port: Optional[str] = None) -> None:
+        """Set float ``values`` (converted to the FMU's type; see ``docs/fmi-import.md``)."""
+        if self.kind == "real":
+            self._view[:] = values
+        else:
+            converted, bad = to_fmu(self.type_name, np.asarray(values, dtype=float), self._major)
+            if bad is not None:
+                low, high = integer_range(self.type_name, self._major) if self.kind != "boolean" else (0, 1)
+                raise FmuRunError(
+                    f"a value cannot be set into the FMU's {self.type_name} variable", block=inst.block,
+                    fmu=inst.archive.label, port=port, variable=self.names[bad], time=inst.time,
+                    expected=f"a number in [{low}, {high}] (rounded to the nearest integer)",
+                    found=float(np.asarray(values, dtype=float).reshape(-1)[bad]),
+                )
+            self._view[:] = converted
+        inst.call(self._setter, *self._args)
+
+    def get(self, inst: "FmuInstance") -> np.ndarray:
+        """The current values, as floats (booleans 0.0 / 1.0)."""
+        inst.call(self._getter, *self._args)
+        return self._view.astype(float)
+
+
+class OutputReader:
+    """Read several numeric groups (possibly of different types) into one float vector."""
+
+    __slots__ = ("width", "_parts", "_same")
+
+    def __init__(self, inst: "FmuInstance", groups: Sequence[VariableGroup]) -> None:
+        by_type: dict[str, list[tuple[int, VariableGroup]]] = {}
+        offsets, k = [], 0
+        for g in groups:
+            offsets.append(k)
+            k += g.width
+        self.width = k
+        for off, g in zip(offsets, groups):
+            by_type.setdefault(g.type_name, []).append((off, g))
+        self._parts = []
+        for items in by_type.values():
+            index = np.concatenate([np.arange(off, off + g.width) for off, g in items]) if items else np.zeros(0, int)
+            self._parts.append((Channel(inst, [g for _, g in items]), index))
+        # one channel holding every output in order: no scatter needed
+        self._same = len(self._parts) == 1 and np.array_equal(self._parts[0][1], np.arange(k))
+
+    def get(self, inst: "FmuInstance") -> np.ndarray:
+        if self._same:
+            return self._parts[0][0].get(inst)
+        out = np.empty(self.width)
+        for channel, index in self._parts:
+            out[index] = channel.get(inst)
+        return out
 
 
 class FmuInstance:
@@ -129,6 +283,7 @@ class FmuInstance:
         weakref.finalize(self, self._h.release)
         _LIVE.add(number)
         self.time = float("nan")
+        self._step: Optional[tuple[Any, ...]] = None
         #: Per-instance memo of the values last set (used by the Model Exchange block).
         self.cache: dict[Any, Any] = {}
         #: The FMU's log messages (status label, text), most recent last.
@@ -156,18 +311,20 @@ class FmuInstance:
         del self.log[:-20]
 
     def _fmi2_callbacks(self) -> Any:
-        """FMPy's callback struct with a logger that keeps the messages (FMPy's proxy formats them)."""
-        log = weakref.WeakMethod(self._record)
+        """FMPy's callback struct with the module's logger, which keeps this instance's messages.
 
-        def logger(env: Any, name: Any, status: int, category: Any, message: bytes) -> None:
-            record = log()
-            if record is not None:
-                record(status, message)
-
+        FMPy's logger proxy (which formats the variadic message) forwards to one
+        process-wide target, the logger last registered with it; that target is
+        :data:`_FMI2_LOGGER`, which lives as long as the process and finds the
+        instance by ``componentEnvironment`` (messages of other FMUs go to FMPy's
+        own ``printLogMessage``, as without blockrc).
+        """
+        _FMI2_LOG_TARGETS[self._h.number] = weakref.WeakMethod(self._record)
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.logger = _FMI2_LOGGER
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmi2_calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmi2_free)
+        callbacks.componentEnvironment = ctypes.c_void_p(self._h.number)
         try:
             from fmpy.logging import addLoggerProxy
 
@@ -201,20 +358,28 @@ class FmuInstance:
     def released(self) -> bool:
         return self._h.released
 
-    def call(self, method: Callable[..., Any], *args: Any, time: Optional[float] = None, step: Optional[str] = None) -> Any:
-        """Call an FMPy method; an FMI error status becomes an :class:`FmuRunError`."""
+    def call(self, method: Callable[..., Any], *args: Any, time: Optional[float] = None,
+             step: Optional[tuple[float, float]] = None, discard_ok: bool = False) -> Any:
+        """Call an FMPy method; an FMI error status becomes an :class:`FmuRunError`.
+
+        ``step`` is the ``(t, h)`` of a ``doStep``, for the message. With
+        ``discard_ok``, fmiDiscard returns :data:`DISCARD` instead (the caller
+        decides, e.g. whether the FMU asked to terminate).
+        """
         if self._h.released:
             raise FmuError("the FMU instance was already released", block=self.block, fmu=self.archive.label, time=time)
         try:
             return method(*args)
         except FMICallException as exc:
+            if discard_ok and exc.status == _FMI2_DISCARD:
+                return DISCARD
             fatal = exc.status >= 4
             self._h.release(terminate=False, free=not fatal)
             raise FmuRunError(
                 f"the FMU returned {status_name(self.major, exc.status).split(' ')[0]} from {exc.function}",
                 block=self.block, fmu=self.archive.label, function=exc.function,
                 status=status_name(self.major, exc.status), time=self.time if time is None else time,
-                step=step, log=self.last_messages(),
+                step=_step_text(*step) if step else None, log=self.last_messages(),
                 hint="the instance was freed" if not fatal else "fatal: the instance was abandoned without further calls",
             ) from exc
 
@@ -233,29 +398,27 @@ class FmuInstance:
         self._h.release()
 
     # ------------------------------------------------------------ values
-    def set_group(self, group: VariableGroup, values: Sequence[Any]) -> None:
-        """Set the values of a variable group (any type)."""
-        fmu, vrs = self.fmu, group.value_references
-        values = list(np.asarray(values).reshape(-1)) if group.type_name != "String" else list(values)
-        if self.major == 2:
-            name = _FMI2_SETTERS[group.type_name]
-            conv = {"setReal": float, "setInteger": int, "setBoolean": bool, "setString": str}[name]
-            self.call(getattr(fmu, name), vrs, [conv(v) for v in values])
-        else:
-            name = "set" + ("Int64" if group.type_name == "Enumeration" else group.type_name)
-            conv = float if group.type_name.startswith("Float") else (bool if group.type_name == "Boolean" else (str if group.type_name == "String" else int))
-            self.call(getattr(fmu, name), vrs, [conv(v) for v in values])
+    def set_group(self, group: VariableGroup, values: Any) -> None:
+        """Set the values of a variable group of any settable type (initialisation).
 
-    def set_real(self, vrs: list[int], values: np.ndarray) -> None:
-        if self.major == 2:
-            self.call(self.fmu.setReal, vrs, values.tolist())
+        Numeric groups take floats (converted as in :class:`Channel`); ``String``
+        groups a list of ``str``; ``Binary`` groups a list of ``bytes``.
+        """
+        if group.is_numeric:
+            Channel(self, [group]).set(self, np.asarray(values, dtype=float).reshape(-1), group.name)
+        elif group.kind == "string":
+            self.call(self.fmu.setString, group.value_references, [str(v) for v in values])
+        elif group.kind == "binary" and self.major == 3:
+            self.call(self.fmu.setBinary, group.value_references, [bytes(v) for v in values])
         else:
-            self.call(self.fmu.setFloat64, vrs, values.tolist())
+            raise FmuError(
+                f"blockrc cannot set a {group.type_name} variable", block=self.block, fmu=self.archive.label,
+                variable=group.variable_names, expected="a Real, Integer, Boolean, Enumeration, String or Binary variable",
+            )
 
-    def get_real(self, vrs: list[int], n_values: int) -> np.ndarray:
-        if self.major == 2:
-            return np.asarray(self.call(self.fmu.getReal, vrs), dtype=float)
-        return np.asarray(self.call(self.fmu.getFloat64, vrs, n_values), dtype=float)
+    def channel(self, groups: Sequence[VariableGroup]) -> Channel:
+        """A :class:`Channel` for ``groups`` (numeric, one FMI type)."""
+        return Channel(self, groups)
 
     # ------------------------------------------------------------ life cycle
     def initialize(self, start_time: float, settings: Sequence[tuple[VariableGroup, Any]]) -> None:
@@ -304,20 +467,60 @@ class FmuInstance:
                 return
         raise FmuRunError("the FMU's event iteration does not converge", block=self.block, fmu=self.archive.label, time=self.time)
 
-    def do_step(self, t: float, h: float) -> None:
-        """``doStep(t, h)``; the instance's time becomes ``t + h``."""
+    def do_step(self, t: float, h: float) -> Optional[float]:
+        """``doStep(t, h)``; the instance's time becomes ``t + h``.
+
+        Returns None, or the time the FMU reached when it asks to end the
+        simulation (FMI 2: ``fmi2Discard`` with ``fmi2Terminated``, the time from
+        ``fmi2LastSuccessfulTime``; FMI 3: ``terminateSimulation``, the time from
+        ``lastSuccessfulTime``); the instance is then in a state where only
+        reading values, ``terminate`` and ``freeInstance`` are allowed.
+        """
         self.time = t
+        step = self._step
+        if step is None:
+            step = self._step = self._prepare_step()
         if self.major == 2:
-            self.call(self.fmu.doStep, t, h, True, time=t, step=f"doStep from {t!r} s to {t + h!r} s")
-        else:
-            _, terminate, _, _ = self.call(self.fmu.doStep, t, h, True, time=t, step=f"doStep from {t!r} s to {t + h!r} s")
-            if terminate:
-                self.release()
-                raise FmuRunError(
-                    "the FMU asked to terminate the simulation", block=self.block, fmu=self.archive.label,
-                    function="fmi3DoStep", status="terminateSimulation = true", time=t,
-                )
+            status = self.call(step[0], step[1], t, h, 1, time=t, step=(t, h), discard_ok=True)
+            if status is DISCARD:
+                return self._discarded(t, h)
+            self.time = t + h
+            return None
+        self.call(step[0], step[1], t, h, True, *step[2], time=t, step=(t, h))
+        if step[3][1].value:  # terminateSimulation
+            self.time = float(step[3][3].value)
+            return self.time
         self.time = t + h
+        return None
+
+    def _prepare_step(self) -> tuple[Any, ...]:
+        """FMPy's low-level doStep with its out-arguments allocated once."""
+        fmu = self.fmu
+        if self.major == 2:
+            return (fmu.fmi2DoStep, fmu.component)
+        outs = (_fmi3_types.fmi3Boolean(), _fmi3_types.fmi3Boolean(), _fmi3_types.fmi3Boolean(), _fmi3_types.fmi3Float64())
+        return (fmu.fmi3DoStep, fmu.component, tuple(ctypes.pointer(o) for o in outs), outs)
+
+    def _discarded(self, t: float, h: float) -> float:
+        """FMI 2 doStep returned fmi2Discard: the time reached if the FMU asks to terminate, else raise."""
+        from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
+
+        def discard() -> FmuRunError:
+            return FmuRunError(
+                "the FMU returned fmi2Discard from fmi2DoStep", block=self.block, fmu=self.archive.label,
+                function="fmi2DoStep", status=status_name(2, _FMI2_DISCARD), time=t,
+                step=_step_text(t, h), log=self.last_messages(), hint="the instance was freed",
+            )
+
+        try:  # an FMU without fmi2GetBooleanStatus: the call fails, frees the instance, and it is a plain discard
+            terminated = self.call(self.fmu.getBooleanStatus, fmi2Terminated, time=t)
+        except FmuRunError as exc:
+            raise discard() from exc
+        if not terminated:
+            self._h.release(terminate=False, free=True)
+            raise discard()
+        self.time = float(self.call(self.fmu.getRealStatus, fmi2LastSuccessfulTime, time=t))
+        return self.time
 
     # Model Exchange
     def set_time(self, t: float) -> None:
@@ -348,4 +551,4 @@ class FmuInstance:
         return "fmi2GetReal" if self.major == 2 else "fmi3GetFloat64"
 
 
-__all__ = ["FmuInstance", "live_instances"]
+__all__ = ["Channel", "FmuInstance", "OutputReader", "claim_fmi2_log_proxy", "live_instances"]

@@ -8,7 +8,7 @@ import numpy as np
 
 from .base import FmuBlockBase, feedthrough_ports
 from .errors import FmuError
-from .instance import FmuInstance
+from .instance import FmuInstance, OutputReader
 from .lifetime import current_run
 from .variables import PortMap
 
@@ -18,7 +18,7 @@ class ModelExchangeFmu(FmuBlockBase):
 
     Ports
     -----
-    one input per input group, one output per real output group (see
+    one input per numeric input group, one output per numeric output group (see
     :mod:`~blockrc.fmi.importing.variables`). An output feeds an input through
     directly when the model description's ``ModelStructure`` says so (no
     dependency list: all inputs).
@@ -79,12 +79,10 @@ class ModelExchangeFmu(FmuBlockBase):
         self.n_states = int(md.numberOfContinuousStates)
         for g in self.input_groups:
             self.declare_input(g.name, g.width)
-        self._out_vrs: list[int] = []
         self._out_slices = {}
         k = 0
         for g in self.output_groups:
             self._out_slices[g.name] = slice(k, k + g.width)
-            self._out_vrs += g.value_references
             k += g.width
         self._n_out = k
         probe = self.new_instance()
@@ -126,7 +124,7 @@ class ModelExchangeFmu(FmuBlockBase):
                 self._sync(inst, t, x.continuous, u, feed)
                 cache = inst.cache
                 if cache.get("y_generation") != cache["generation"]:
-                    y = inst.get_real(self._out_vrs, self._n_out)
+                    y = cache["outputs"].get(inst)
                     inst.fail_non_finite(inst.get_real_function, y, "output", t)
                     cache["y"], cache["y_generation"] = y, cache["generation"]
             except FmuError:
@@ -143,7 +141,8 @@ class ModelExchangeFmu(FmuBlockBase):
         inst = self._runs.get(key)
         if inst is None:
             inst = self._runs.add(key, lambda: self._start(t, p), owner)
-            inst.cache = {"generation": 0, "key": key}
+            inst.cache = {"generation": 0, "key": key, "inputs": [inst.channel([g]) for g in self.input_groups],
+                          "outputs": OutputReader(inst, self.output_groups)}
         return inst
 
     def _start(self, t: float, p: Mapping[str, Any]) -> FmuInstance:
@@ -171,7 +170,7 @@ class ModelExchangeFmu(FmuBlockBase):
         for j in ports:
             ub = np.asarray(u[j], dtype=float).tobytes()
             if cache.get(("u", j)) != ub:
-                inst.set_real(self.input_groups[j].value_references, np.asarray(u[j], dtype=float).reshape(-1))
+                cache["inputs"][j].set(inst, np.asarray(u[j], dtype=float).reshape(-1), self.input_groups[j].name)
                 cache[("u", j)] = ub
                 changed = True
         if changed:

@@ -11,6 +11,12 @@ Port and parameter names come from the model description:
   (``a.b`` -> ``a_b``);
 * an explicit ``port_map={"port": ["var1", "var2"], ...}`` overrides the grouping
   for the variables it names.
+
+The variables of one group share one FMI type. Types are sorted into *kinds*
+(:data:`KINDS`): ``real``, ``integer``, ``boolean`` and ``enumeration`` values
+travel as blockrc signals and parameters (float vectors), converted at the FMU
+boundary by :func:`to_fmu` (and read back as floats); ``string``, ``binary`` and
+``clock`` variables are not signals (see ``docs/fmi-import.md``).
 """
 
 from __future__ import annotations
@@ -28,6 +34,25 @@ _IDENT_BAD = re.compile(r"[^A-Za-z0-9_]")
 
 #: Real-valued variable types of FMI 2 and FMI 3.
 REAL_TYPES = ("Real", "Float64", "Float32")
+
+#: The kind of each FMI 2 / FMI 3 variable type.
+KINDS = {
+    "Real": "real", "Float64": "real", "Float32": "real",
+    "Integer": "integer", "Int8": "integer", "UInt8": "integer", "Int16": "integer", "UInt16": "integer",
+    "Int32": "integer", "UInt32": "integer", "Int64": "integer", "UInt64": "integer",
+    "Boolean": "boolean", "Enumeration": "enumeration",
+    "String": "string", "Binary": "binary", "Clock": "clock",
+}
+#: Kinds whose values are blockrc signals and parameters (float vectors).
+NUMERIC_KINDS = ("real", "integer", "boolean", "enumeration")
+
+#: Integer range of each integer type, for the checks of :func:`to_fmu`
+#: (FMI 2 ``Integer`` and ``Enumeration`` are 32 bit, FMI 3 enumerations 64 bit).
+_RANGES = {
+    "Int8": (-2**7, 2**7 - 1), "UInt8": (0, 2**8 - 1), "Int16": (-2**15, 2**15 - 1), "UInt16": (0, 2**16 - 1),
+    "Int32": (-2**31, 2**31 - 1), "UInt32": (0, 2**32 - 1), "Int64": (-2**63, 2**63 - 1), "UInt64": (0, 2**64 - 1),
+    "Integer": (-2**31, 2**31 - 1),
+}
 
 PortMap = Mapping[str, Union[str, Sequence[str]]]
 
@@ -57,11 +82,22 @@ class VariableGroup:
 
     @property
     def type_name(self) -> str:
+        """The FMI type of the group's variables (``"Float64"``, ``"Integer"``, ...)."""
         return str(self.variables[0].type)
+
+    @property
+    def kind(self) -> str:
+        """``"real"``, ``"integer"``, ``"boolean"``, ``"enumeration"``, ``"string"``, ``"binary"`` or ``"clock"``."""
+        return KINDS.get(self.type_name, "unknown")
 
     @property
     def is_real(self) -> bool:
         return all(v.type in REAL_TYPES for v in self.variables)
+
+    @property
+    def is_numeric(self) -> bool:
+        """Whether the values travel as blockrc signals (real, integer, boolean, enumeration)."""
+        return self.kind in NUMERIC_KINDS
 
     @property
     def unit(self) -> Optional[str]:
@@ -72,7 +108,9 @@ class VariableGroup:
         return [v.name for v in self.variables]
 
     def start(self) -> Optional[np.ndarray]:
-        """The start values as floats (None if a variable has none)."""
+        """The start values as floats (None if a variable has none, or the group is not numeric)."""
+        if not self.is_numeric:
+            return None
         values: list[float] = []
         for v in self.variables:
             if v.start is None:
@@ -93,6 +131,34 @@ def parse_values(text: Any, type_name: str) -> list[float]:
         else:
             out.append(float(p))
     return out
+
+
+def to_fmu(type_name: str, values: np.ndarray, fmi_major: int) -> tuple[np.ndarray, Optional[int]]:
+    """Float values made into values of FMI type ``type_name``.
+
+    Real types pass as they are; integer types and enumerations are rounded to
+    the nearest integer (halves to even, ``numpy.rint``); booleans are
+    ``value != 0``. Returns ``(values, bad)``: ``bad`` is the index of the
+    first value that is NaN, infinite or outside the integer type's range, or None.
+    """
+    kind = KINDS.get(type_name)
+    if kind == "real":
+        return values, None
+    if kind == "boolean":
+        return values != 0.0, None
+    rounded = np.rint(values)
+    low, high = integer_range(type_name, fmi_major)
+    ok = np.isfinite(rounded) & (rounded >= low) & (rounded <= high)
+    if not ok.all():
+        return rounded, int(np.flatnonzero(~ok)[0])
+    return rounded, None
+
+
+def integer_range(type_name: str, fmi_major: int) -> tuple[int, int]:
+    """The range of an integer or enumeration type (FMI 2 enumerations: 32 bit)."""
+    if type_name == "Enumeration":
+        return _RANGES["Int32"] if fmi_major == 2 else _RANGES["Int64"]
+    return _RANGES[type_name]
 
 
 def identifier(name: str) -> str:
@@ -179,6 +245,13 @@ def group_variables(variables: Iterable[Any], fmu: str, what: str, port_map: Opt
             )
         groups[key] = [v for _, v in items]
     ordered = [k for k in groups if k not in order] + order
+    for key in ordered:
+        types = sorted({str(getattr(v, "type", "")) for v in groups[key]})
+        if len(types) > 1:
+            raise FmuError(
+                f"the variables of {what} {key!r} have different types", fmu=fmu, port=key, found=types,
+                expected="one FMI type per port or parameter", hint="give an explicit port_map with one type per name",
+            )
     return [VariableGroup(k, tuple(groups[k]), sum(variable_width(v) for v in groups[k])) for k in ordered]
 
 
@@ -189,4 +262,7 @@ def _all_indices(dims: tuple[int, ...]) -> list[tuple[int, ...]]:
     return out
 
 
-__all__ = ["VariableGroup", "group_variables", "identifier", "parse_values", "variable_width", "REAL_TYPES"]
+__all__ = [
+    "KINDS", "NUMERIC_KINDS", "REAL_TYPES", "VariableGroup", "group_variables", "identifier", "integer_range",
+    "parse_values", "to_fmu", "variable_width",
+]
