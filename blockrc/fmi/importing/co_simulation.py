@@ -185,6 +185,9 @@ class CoSimulationFmu(FmuBlockBase):
             if self.interpolate_inputs:
                 self._set_input_derivatives(inst, t, u)
             reached = inst.do_step(t, h)
+            if self.interpolate_inputs:  # the FMU extrapolated its inputs: set them again at the next hit
+                for j in range(len(self.input_groups)):
+                    inst.cache[("u", j)] = b""
             y = inst.cache["outputs"].get(inst)
             inst.fail_non_finite(inst.get_real_function, y, "output after doStep", t + h if reached is None else reached)
         except FmuError:
