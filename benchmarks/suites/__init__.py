@@ -5,4 +5,4 @@
 blockrc run).  Each module defines ``HELP`` and ``run(args) -> dict``.
 """
 
-SUITES = ("paper", "build", "chain", "profile")
+SUITES = ("paper", "build", "chain", "profile", "fmu")

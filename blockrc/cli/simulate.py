@@ -5,6 +5,11 @@ Writes ``results.csv`` (time, the exported outputs, then every block output
 ``results/<model stem>/``), and prints a summary: blocks, sample times, engine,
 wall time and the final values of the selected signals (``--signals``, else the
 model's ``SIGNALS``, else its exported outputs, else the first block outputs).
+
+Progress: a bar on stderr when it is a terminal; otherwise (a log, a pipe) a
+plain line every :data:`PROGRESS_LINE_EVERY_S` seconds of a long run. Before
+writing a CSV larger than :data:`LARGE_CSV_BYTES` it prints a warning with the
+estimated size.
 """
 
 from __future__ import annotations
@@ -37,6 +42,10 @@ DEFAULT_STOP_TIME = 10.0
 MAX_DEFAULT_SIGNALS = 8
 #: Number of steps of the progress bar.
 PROGRESS_STEPS = 100
+#: Without a terminal: a progress line at most this often [s] (none for shorter runs).
+PROGRESS_LINE_EVERY_S = 10.0
+#: A CSV estimated larger than this gets a warning before it is written [bytes].
+LARGE_CSV_BYTES = 100_000_000
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -62,7 +71,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--progress", action=argparse.BooleanOptionalAction, default=None,
-        help="show a progress bar on stderr (default: when stderr is a terminal and the run takes over a second)",
+        help="show progress on stderr: a bar on a terminal, else a line every "
+        f"{PROGRESS_LINE_EVERY_S:g} s (default: on, for runs that take over a second)",
     )
     parser.epilog = (
         "Further --name value arguments after MODEL are passed to the model's build(name=value); "
@@ -93,7 +103,7 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     stop_time = _stop_time(args.stop_time, model)
     signals = _selected_signals(args.signals, model, diagram)
     options = SimulationOptions(path=args.path, rtol=args.rtol, atol=args.atol)
-    show_progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    show_progress = args.progress is not False
 
     started = time.perf_counter()
     simulator = Simulator(diagram, options=options)
@@ -102,7 +112,13 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     wall = time.perf_counter() - started
 
     out = args.out if args.out is not None else Path("results") / model.stem
-    csv_path = result.to_csv(out / "results.csv", _csv_columns(diagram.flat))
+    columns = _csv_columns(diagram.flat)
+    size = estimated_csv_bytes(result, columns)
+    if size > LARGE_CSV_BYTES:
+        print(f"warning: {out / 'results.csv'} will be about {size / 1e6:.0f} MB "
+              f"({len(result.time)} rows x {1 + sum(result[c].shape[1] for c in columns)} columns); writing it",
+              file=sys.stderr, flush=True)
+    csv_path = result.to_csv(out / "results.csv", columns)
     plot_path = out / "plot.png"
     result.plot(list(signals), path=plot_path)
 
@@ -113,16 +129,24 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
 
 
 def advance(simulator: Simulator, stop_time: float, show_progress: bool) -> SimulationResult:
-    """Advance ``simulator`` to ``stop_time``, optionally with a progress bar.
+    """Advance ``simulator`` to ``stop_time``, optionally showing progress on stderr.
 
-    With a progress bar the run is split at sample instants, which end an
-    integration interval anyway, so the result is the same as in one call.
-    A diagram without periodic blocks runs in one call, without a bar.
+    With progress the run is split at sample instants, which end an integration
+    interval anyway, so the result is the same as in one call. On a terminal
+    the progress is a bar (shown after a second); otherwise a plain line every
+    :data:`PROGRESS_LINE_EVERY_S` seconds. A diagram without periodic blocks runs
+    in one call, without progress.
     """
     start = simulator.time
     ends = _sample_instants(simulator.flat, start, stop_time, PROGRESS_STEPS) if show_progress else [stop_time]
     if len(ends) == 1:
         return simulator.advance_to(stop_time)
+    if not sys.stderr.isatty():
+        lines = ProgressLines(start, stop_time)
+        for end in ends:
+            result = simulator.advance_to(end)
+            lines.update(end)
+        return result
     from tqdm import tqdm
 
     with tqdm(total=stop_time - start, unit="s", file=sys.stderr, delay=1.0, leave=False,
@@ -131,6 +155,39 @@ def advance(simulator: Simulator, stop_time: float, show_progress: bool) -> Simu
             result = simulator.advance_to(end)
             bar.update(end - start - bar.n)
     return result
+
+
+class ProgressLines:
+    """Progress as plain lines (for logs and pipes): at most one every ``every_s`` of wall time."""
+
+    def __init__(self, start: float, stop: float, every_s: Optional[float] = None, file: Any = None) -> None:
+        self.start, self.stop = start, stop
+        self.every_s = PROGRESS_LINE_EVERY_S if every_s is None else every_s
+        self.file = file if file is not None else sys.stderr
+        self.began = self.last = time.perf_counter()
+
+    def update(self, t: float) -> None:
+        now = time.perf_counter()
+        if now - self.last < self.every_s or t >= self.stop:
+            return
+        self.last = now
+        done = (t - self.start) / (self.stop - self.start) if self.stop > self.start else 1.0
+        elapsed = now - self.began
+        left = elapsed * (1 - done) / done if done > 0 else float("nan")
+        print(f"progress  t = {t:.4g} of {self.stop:.4g} s ({100 * done:.0f} %), {elapsed:.0f} s elapsed, "
+              f"about {left:.0f} s left", file=self.file, flush=True)
+
+
+def estimated_csv_bytes(result: SimulationResult, names: Sequence[str], sample_rows: int = 64) -> int:
+    """Size of ``result.to_csv(path, names)`` estimated from a few formatted rows [bytes]."""
+    n = len(result.time)
+    if n == 0:
+        return 0
+    rows = np.unique(np.linspace(0, n - 1, min(n, sample_rows)).astype(int))
+    values = [np.asarray(result.time)[rows].reshape(-1, 1)] + [np.asarray(result[c])[rows] for c in names]
+    table = np.hstack([v.reshape(len(rows), -1) for v in values])
+    per_row = sum(len(",".join(repr(float(x)) for x in row)) + 2 for row in table) / len(rows)
+    return int(per_row * n)
 
 
 def summary(run: Run) -> str:

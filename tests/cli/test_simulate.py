@@ -112,6 +112,44 @@ def test_progress_bar_does_not_change_the_result(tmp_path, demo_run, capsys):
     assert (tmp_path / "results.csv").read_text() == (plain / "results.csv").read_text()
 
 
+def test_progress_lines_without_a_terminal_do_not_change_the_result(tmp_path, demo_run, capsys, monkeypatch):
+    """stderr is not a terminal under capsys: progress comes as plain lines (here one per piece)."""
+    from blockrc.cli import simulate as command
+
+    monkeypatch.setattr(command, "PROGRESS_LINE_EVERY_S", 0.0)
+    _, plain = demo_run
+    assert main(["simulate", str(DEMO), "--out", str(tmp_path)]) == 0
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.startswith("progress  t = ")]
+    assert len(lines) > 10 and "of 3 s" in lines[0] and "elapsed" in lines[0], err
+    assert (tmp_path / "results.csv").read_text() == (plain / "results.csv").read_text()
+
+
+def test_a_large_csv_is_announced_with_its_size(tmp_path, demo_run, capsys, monkeypatch):
+    from blockrc.cli import simulate as command
+
+    _, plain = demo_run
+    monkeypatch.setattr(command, "LARGE_CSV_BYTES", 1000)
+    assert main(["simulate", str(DEMO), "--out", str(tmp_path), "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    size = (tmp_path / "results.csv").stat().st_size
+    assert "warning: " in err and "results.csv will be about" in err, err
+    estimated_mb = float(err.split("will be about ")[1].split(" MB")[0])
+    assert abs(estimated_mb - size / 1e6) <= max(0.05 * size / 1e6, 0.5), (estimated_mb, size)
+
+
+def test_the_csv_size_estimate_is_close(demo_run):
+    from blockrc.cli.simulate import _csv_columns, estimated_csv_bytes
+    from blockrc.cli.model_file import load_model
+    from blockrc import simulate
+
+    _, plain = demo_run
+    diagram = load_model(DEMO).build({})
+    result = simulate(diagram, 3.0)
+    actual = (plain / "results.csv").stat().st_size
+    assert abs(estimated_csv_bytes(result, _csv_columns(diagram.flat)) - actual) < 0.05 * actual
+
+
 def test_model_options_reach_build(tmp_path, capsys):
     assert main(["simulate", str(DEMO), "--out", str(tmp_path), "--kp", "0.5", "--ki=1", "--stop-time", "0.5"]) == 0
     assert "build(kp=0.5, ki=1.0)" in capsys.readouterr().out

@@ -6,7 +6,7 @@ import ctypes
 import itertools
 import warnings
 import weakref
-from fractions import Fraction
+from math import gcd
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
@@ -111,6 +111,9 @@ class CoSimulationFmu(FmuBlockBase):
             communication_period_s = str(de.stepSize)
         self.period = to_fraction(communication_period_s, "communication period")
         self.offset = to_fraction(offset_s, "offset")
+        den = self.period.denominator * self.offset.denominator // gcd(self.period.denominator, self.offset.denominator)
+        self._hit_grid = (self.offset.numerator * (den // self.offset.denominator),
+                          self.period.numerator * (den // self.period.denominator), den)
         self.interpolate_inputs = bool(interpolate_inputs)
         if self.interpolate_inputs and not (self.archive.fmi_major == 2 and md.coSimulation.canInterpolateInputs):
             raise FmuError(
@@ -120,6 +123,7 @@ class CoSimulationFmu(FmuBlockBase):
             )
         for g in self.input_groups:
             self.declare_input(g.name, g.width)
+        self._all_inputs = range(len(self.input_groups))
         self._out_slices = {}
         k = 1
         for g in self.output_groups:
@@ -173,32 +177,37 @@ class CoSimulationFmu(FmuBlockBase):
     def _fmu_update(self, t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
         xd = x.discrete
         run = int(xd[0])
-        if run < 0:
+        if run > 0:
+            inst = self._runs.get(run)
+            if inst is None:
+                inst = self._instance_of(run, t)
+        elif run < 0:
             self._end_run(t, t)
-        if run == 0:
-            run, inst = self._adopt_first_instance(t, u, p)
         else:
-            inst = self._instance_of(run, t)
+            run, inst = self._adopt_first_instance(t, u, p)
+        h = self._next_hit(t) - t
         try:
-            self._set_inputs(inst, u, range(len(self.input_groups)))
-            h = self._next_hit(t) - t
+            self._set_inputs(inst, u, self._all_inputs)
             if self.interpolate_inputs:
                 self._set_input_derivatives(inst, t, u)
             reached = inst.do_step(t, h)
             if self.interpolate_inputs:  # the FMU extrapolated its inputs: set them again at the next hit
-                for j in range(len(self.input_groups)):
+                for j in self._all_inputs:
                     inst.cache[("u", j)] = b""
-            y = inst.cache["outputs"].get(inst)
-            inst.fail_non_finite(inst.get_real_function, y, "output after doStep", t + h if reached is None else reached)
+            xd_next = inst.cache["outputs"].get(inst, lead=1)
+            inst.fail_non_finite(inst.get_real_function, xd_next[1:], "output after doStep",
+                                 t + h if reached is None else reached)
         except FmuError:
             self._runs.release(run)
             raise
         if reached is None:
-            return np.concatenate([[float(run)], y])
+            xd_next[0] = run
+            return xd_next
         self._runs.release(run)  # terminate + freeInstance: the FMU asked to end
         if reached < t + h - 1e-9 * max(h, abs(t)):
             self._end_run(t, reached)  # it stopped inside the step: the run ends there
-        return np.concatenate([[-float(run)], y])  # shown at the next hit, where the run ends
+        xd_next[0] = -run  # shown at the next hit, where the run ends
+        return xd_next
 
     # ------------------------------------------------------------ instances
     def _first_key(self, p: Mapping[str, Any]) -> tuple[Optional[Any], tuple[int, bytes]]:
@@ -334,13 +343,20 @@ class CoSimulationFmu(FmuBlockBase):
                       stacklevel=2)
         raise SimulationTerminated(message, block=self.name, fmu=self.archive.label, time=reached)
 
+    def _hit_index(self, t: float) -> int:
+        """The k of the hit nearest to ``t`` (hits are ``(N0 + k P) / D`` in exact integers)."""
+        n0, step, den = self._hit_grid
+        return round((t * den - n0) / step)
+
     def _is_hit(self, t: float) -> bool:
-        k = round((Fraction(t) - self.offset) / self.period)
-        return k >= 0 and float(self.offset + k * self.period) == t
+        n0, step, den = self._hit_grid
+        k = self._hit_index(t)
+        return k >= 0 and (n0 + k * step) / den == t
 
     def _next_hit(self, t: float) -> float:
-        k = round((Fraction(t) - self.offset) / self.period)
-        return float(self.offset + (k + 1) * self.period)
+        """The hit after the one at ``t``, correctly rounded like the scheduler's (integer true division)."""
+        n0, step, den = self._hit_grid
+        return (n0 + (self._hit_index(t) + 1) * step) / den
 
     def _initial_outputs(self, p: Mapping[str, Any]) -> np.ndarray:
         """Outputs after initialisation with the inputs' start values, per parameter set (before the first hit)."""

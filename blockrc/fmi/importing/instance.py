@@ -209,6 +209,11 @@ class Channel:
         inst.call(self._getter, *self._args)
         return self._view.astype(float)
 
+    def read_into(self, inst: "FmuInstance", out: np.ndarray, where: Any) -> None:
+        """Read the current values into ``out[where]`` (converted to float)."""
+        inst.call(self._getter, *self._args)
+        out[where] = self._view
+
 
 class OutputReader:
     """Read several numeric groups (possibly of different types) into one float vector."""
@@ -231,12 +236,14 @@ class OutputReader:
         # one channel holding every output in order: no scatter needed
         self._same = len(self._parts) == 1 and np.array_equal(self._parts[0][1], np.arange(k))
 
-    def get(self, inst: "FmuInstance") -> np.ndarray:
+    def get(self, inst: "FmuInstance", lead: int = 0) -> np.ndarray:
+        """The values as one float vector, after ``lead`` unset leading slots."""
+        out = np.empty(lead + self.width)
         if self._same:
-            return self._parts[0][0].get(inst)
-        out = np.empty(self.width)
+            self._parts[0][0].read_into(inst, out, slice(lead, None))
+            return out
         for channel, index in self._parts:
-            out[index] = channel.get(inst)
+            channel.read_into(inst, out, index + lead)
         return out
 
 
@@ -385,7 +392,8 @@ class FmuInstance:
 
     def fail_non_finite(self, function: str, values: np.ndarray, what: str, time: float) -> None:
         """Release the instance and raise if ``values`` has NaN or infinity."""
-        if np.all(np.isfinite(values)):
+        total = float(values.sum())
+        if total - total == 0.0 or np.isfinite(values).all():  # a finite sum: every value is finite
             return
         self._h.release()
         raise FmuRunError(
