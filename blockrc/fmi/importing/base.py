@@ -1,5 +1,9 @@
 """What both FMU blocks share: ports, parameters and start values from the FMU.
 
+Numeric variables (Real, Integer, Boolean, Enumeration) are ports and block
+parameters; ``String``, ``Binary`` and ``Clock`` inputs and outputs are not, and
+connecting one raises an error naming it (``docs/fmi-import.md``, "Variable types").
+
 The block object is part of the immutable diagram: it holds the checked FMU
 archive, the variable groups and the default values. FMU *instances* are
 run-time resources; they are created per run and kept in a
@@ -45,11 +49,14 @@ class FmuBlockBase(LeafBlock):
         The interface used.
     parameters : mapping, optional
         Parameter values by group name (``"T"``, a vector) or variable name
-        (``"T[1]"``, ``"fail_status"``). Real parameters become block parameters
-        with these defaults (tunable per context, applied at each run's
-        initialisation); other types are fixed settings.
+        (``"T[1]"``, ``"fail_status"``). Numeric parameters (Real, Integer,
+        Boolean, Enumeration) become block parameters with these defaults
+        (tunable per context, converted and applied at each run's
+        initialisation); ``String`` (``str``) and ``Binary`` (``bytes``)
+        parameters are fixed settings.
     start_values : mapping, optional
-        Start values of any variable (states, inputs, parameters), by group or
+        Start values of any variable (states, inputs -- also ``String`` and
+        ``Binary`` inputs, which are not ports --, parameters), by group or
         variable name, set before initialisation.
     port_map : mapping, optional
         ``port -> variable name(s)`` overriding the automatic grouping.

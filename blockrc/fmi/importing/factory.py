@@ -29,8 +29,10 @@ def fmu_block(
     communication_period_s : float, optional
         Communication step of a Co-Simulation FMU [s].
     **options
-        ``parameters``, ``start_values``, ``port_map`` and, for the interfaces
-        that have them, ``offset_s`` and ``ignore_event_indicators``.
+        ``parameters``, ``start_values``, ``port_map``, ``build_from_sources``
+        and, for the interfaces that have them, ``offset_s``,
+        ``direct_feedthrough`` and ``interpolate_inputs`` (Co-Simulation) or
+        ``ignore_event_indicators`` (Model Exchange).
 
     Examples
     --------
