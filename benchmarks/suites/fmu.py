@@ -17,10 +17,14 @@ Rows:
 * ``fig2_cs`` -- (c) ``models/fig2_rc.py`` with the Co-Simulation arm FMU at
   1 ms against the native run, over ``--fmu-stop-time`` (default one cycle, 4.5 s).
 
-For ``cs_lag`` (FMI 2) a cProfile of one blockrc run splits the time into the FMU
-block (its update and output callbacks, the FMI calls under them) and the
-rest (the scheduler: events, intervals, recording). Profiling slows both, so the
-split is reported as fractions. Results: ``benchmarks/results/fmu.json``.
+For the CS rows, ``block_alone_s`` is the FMU block without the scheduler: its
+update callback called at the 20 000 hits in a plain loop (what the scheduler
+calls per step: set the inputs that changed, ``doStep``, read the outputs), to
+compare with FMPy's whole loop. For ``cs_lag`` (FMI 2) a cProfile of one blockrc
+run splits the time into the FMU block (its update and output callbacks, the
+FMI calls under them) and the rest (the scheduler: events, intervals,
+recording). Profiling slows both, so the split is reported as fractions.
+Results: ``benchmarks/results/fmu.json``.
 """
 
 from __future__ import annotations
@@ -137,7 +141,18 @@ def cs_rows(path: Path, name: str, key: str, inputs: dict[str, list[float]], rep
     def agreement(result: Any, reference: Any) -> float:
         return difference(result, reference, range(0, 2001, 10))
 
+    def block_alone() -> None:
+        from blockrc.framework.block import BlockState
+
+        alone = fmu_block("plant", path, "cs", communication_period_s=STEP_S)
+        xd, params, u = alone.initial_discrete_state, alone.parameters, tuple(np.asarray(v) for v in inputs.values())
+        update, none = alone.update_callback, np.zeros(0)
+        for k in range(STEPS):
+            xd = update(k * STEP_S, BlockState(none, xd), u, params)
+        alone.close()
+
     row = _row(key, name, ours, theirs, agreement, repeats, 1e-12)
+    row["block_alone_s"] = repeat(block_alone, repeats).median_s
     row["agreement_full_run"] = difference(simulate(diagram, stop), theirs(), range(0, STEPS + 1, 100))
     if profile:
         prof = cProfile.Profile()
@@ -222,6 +237,9 @@ def run(args: Any) -> dict[str, Any]:
         print(f"{row['name']:<58} blockrc {row['blockrc_s']:8.3f} s  {reference} {row['reference_s']:8.3f} s  "
               f"ratio {row['ratio']:6.1f}  agreement {row['agreement']:.1e} (<= {row['tolerance']:.0e}){flag}"
               + (f", whole run {row['agreement_full_run']:.1e}" if "agreement_full_run" in row else ""))
+        if "block_alone_s" in row:
+            print(f"    the FMU block alone (its update at the 20 000 hits, no scheduler): {row['block_alone_s']:.3f} s, "
+                  f"{row['block_alone_s'] / row['reference_s']:.2f} x FMPy's whole loop")
         if "profile" in row:
             prof = row["profile"]
             print(f"    cProfile: FMU block {100 * prof['fmu_block_fraction']:.0f} % "

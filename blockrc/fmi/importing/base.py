@@ -96,8 +96,8 @@ class FmuBlockBase(LeafBlock):
         self.input_groups = [g for g in in_groups if g.is_numeric]
         #: Output ports: numeric output groups.
         self.output_groups = [g for g in out_groups if g.is_numeric]
-        #: Inputs and outputs that are not signals (String, Binary, Clock): ``{port name: group}``.
-        self._unsupported = {g.name: g for g in in_groups + out_groups if not g.is_numeric}
+        #: Inputs and outputs that are not signals (String, Binary, Clock): ``{(causality, name): group}``.
+        self._unsupported = {(g.variables[0].causality, g.name): g for g in in_groups + out_groups if not g.is_numeric}
         #: Outputs left out because they are not numeric.
         self.skipped_outputs = [g.name for g in out_groups if not g.is_numeric]
         groups = group_variables(pars, label, "parameter")
@@ -196,9 +196,9 @@ class FmuBlockBase(LeafBlock):
         return {v.name: g.type_name for g in self._unsupported.values() for v in g.variables}
 
     def _refuse_unsupported(self, name: str, direction: str) -> None:
-        g = self._unsupported.get(name) or next(
-            (g for g in self._unsupported.values() if name in g.variable_names), None)
-        if g is None or g.variables[0].causality != direction:
+        g = self._unsupported.get((direction, name)) or next(
+            (g for (d, _), g in self._unsupported.items() if d == direction and name in g.variable_names), None)
+        if g is None:
             return
         raise FmuError(
             f"the FMU's {direction} {g.variable_names[0]!r} is a {g.type_name} variable, which a blockrc signal cannot carry",
