@@ -14,6 +14,7 @@ from blockrc import Constant, DiagramBuilder, Gain, Sine, simulate
 from blockrc.errors import AlgebraicLoopError, FmuError, SimulationTerminated, SimulationWarning
 from blockrc.fmi.importing import fmu_block, live_instances
 from blockrc.framework.block import BlockState
+from test_fixtures import ball_height  # the closed form, beside the fixture tests
 
 ROOT = Path(__file__).resolve().parents[2]
 VERSIONS = (2, 3)
@@ -213,3 +214,29 @@ def test_a_terminating_fmu_ends_the_run_at_its_time_with_a_result_and_a_warning(
     assert result.time[-1] == 0.5
     assert at(result, "x", 0.5)[0] == pytest.approx(0.5, abs=1e-12)
     assert at(result, "x", 0.25)[0] == pytest.approx(0.25, abs=1e-12)
+
+
+# ---------------------------------------------------------------- the event fixtures as Co-Simulation blocks
+@pytest.mark.parametrize("version", VERSIONS)
+def test_bouncing_ball_cs_block_matches_the_closed_form(model_fmus, version):
+    """The FMU handles its impacts inside its steps; at every hit the block shows them exactly."""
+    b = DiagramBuilder("ball")
+    p = b.add(fmu_block("ball", model_fmus[f"bouncing_ball_fmi{version}"], "cs", communication_period_s=0.01))
+    b.export_output(p.output("h"), "h")
+    result = simulate(b.build(), 3.0)
+    for t in np.arange(0.0, 3.0, 0.01):
+        assert at(result, "h", t)[0] == pytest.approx(ball_height(t), abs=1e-12)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_stair_cs_block_counts_its_steps_as_integer_and_real_outputs(model_fmus, version):
+    b = DiagramBuilder("stair")
+    p = b.add(fmu_block("stair", model_fmus[f"stair_fmi{version}"], "cs", communication_period_s=0.05))
+    for port in ("y", "n", "x"):
+        b.export_output(p.output(port), port)
+    result = simulate(b.build(), 1.0)
+    for k in range(21):
+        t = 0.05 * k
+        n = np.floor(t / 0.25 + 1e-9)
+        assert at(result, "n", t)[0] == n and at(result, "y", t)[0] == n
+        assert at(result, "x", t)[0] == pytest.approx(0.25 * n * (n - 1) / 2 + n * (t - 0.25 * n), abs=1e-12)
