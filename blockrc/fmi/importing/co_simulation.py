@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ctypes
 import itertools
 import warnings
 import weakref
@@ -17,7 +16,7 @@ from .base import FmuBlockBase, feedthrough_ports
 from .errors import FmuError
 from .instance import FmuInstance, OutputReader
 from .lifetime import current_run
-from .variables import PortMap, VariableGroup
+from .variables import PortMap
 
 _RUN_IDS = itertools.count(1)
 
@@ -318,23 +317,16 @@ class CoSimulationFmu(FmuBlockBase):
                 cache[("u", j)] = raw
 
     def _set_input_derivatives(self, inst: FmuInstance, t: float, u: Sequence[Any]) -> None:
-        """``fmi2SetRealInputDerivatives``: first derivatives from the last two samples (0 at the first step)."""
+        """First derivatives of the real inputs from the last two samples (0 at the first step), set in the FMU."""
         cache = inst.cache
         real = [j for j, g in enumerate(self.input_groups) if g.kind == "real"]
         if not real:
             return
         now = np.concatenate([np.asarray(u[j], dtype=float).reshape(-1) for j in real])
-        if "derivatives" not in cache:
-            vrs = [vr for j in real for vr in self.input_groups[j].value_references]
-            arrays = ((ctypes.c_uint32 * len(vrs))(*vrs), (ctypes.c_int * len(vrs))(*([1] * len(vrs))),
-                      (ctypes.c_double * len(vrs))())
-            cache["derivatives"] = (arrays, np.ctypeslib.as_array(arrays[2]))
-            cache["last_sample"] = (t, now)
-        (vr_array, order, values), view = cache["derivatives"]
-        t_last, last = cache["last_sample"]
-        view[:] = (now - last) / (t - t_last) if t > t_last else 0.0
+        t_last, last = cache.get("last_sample", (t, now))
         cache["last_sample"] = (t, now)
-        inst.call(inst.fmu.fmi2SetRealInputDerivatives, inst.fmu.component, vr_array, len(view), order, values, time=t)
+        derivatives = (now - last) / (t - t_last) if t > t_last else np.zeros_like(now)
+        inst.set_real_input_derivatives([self.input_groups[j] for j in real], derivatives)
 
     def _end_run(self, t: float, reached: float) -> None:
         """Warn and raise :class:`SimulationTerminated`: the FMU asked to end the run at ``reached``."""

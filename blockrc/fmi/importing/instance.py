@@ -424,6 +424,19 @@ class FmuInstance:
                 variable=group.variable_names, expected="a Real, Integer, Boolean, Enumeration, String or Binary variable",
             )
 
+    def set_real_input_derivatives(self, groups: Sequence[VariableGroup], values: np.ndarray) -> None:
+        """``fmi2SetRealInputDerivatives``: first derivatives of the real input ``groups``, buffers prepared once."""
+        prepared = self.cache.get(("input derivatives", tuple(g.name for g in groups)))
+        if prepared is None:
+            vrs = [vr for g in groups for vr in g.value_references]
+            arrays = ((ctypes.c_uint32 * len(vrs))(*vrs), (ctypes.c_int * len(vrs))(*([1] * len(vrs))),
+                      (ctypes.c_double * len(vrs))())
+            prepared = self.cache[("input derivatives", tuple(g.name for g in groups))] = (
+                arrays, np.ctypeslib.as_array(arrays[2]))
+        (vr_array, order, buffer), view = prepared
+        view[:] = values
+        self.call(self.fmu.fmi2SetRealInputDerivatives, self.fmu.component, vr_array, len(view), order, buffer)
+
     def channel(self, groups: Sequence[VariableGroup]) -> Channel:
         """A :class:`Channel` for ``groups`` (numeric, one FMI type)."""
         return Channel(self, groups)
