@@ -1,5 +1,5 @@
-"""Shared fixtures of the FMI tests: the small lag FMUs and the seven exported FMUs of
-``fmus/``, each compiled with gcc once per session."""
+"""Shared fixtures of the FMI tests: small C FMUs of our own, the small lag FMUs and the seven
+exported FMUs of ``fmus/``, each compiled with gcc once per session."""
 
 from __future__ import annotations
 
@@ -16,15 +16,25 @@ from blockrc.fmi.export import export_fmu
 FMU_RECIPES = Path(__file__).resolve().parents[2] / "fmus"
 
 
-def lag_fixtures():
-    """The fixture builder module ``fixtures/lag_fmus.py`` (loaded once)."""
-    name = "blockrc_test_lag_fmus"
+def _fixture_module(stem: str):
+    """A builder module of ``fixtures/`` (loaded once)."""
+    name = f"blockrc_test_{stem}"
     if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / "fixtures" / "lag_fmus.py")
+        spec = importlib.util.spec_from_file_location(name, Path(__file__).parent / "fixtures" / f"{stem}.py")
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
         spec.loader.exec_module(module)
     return sys.modules[name]
+
+
+def lag_fixtures():
+    """The lag builder module ``fixtures/lag_fmus.py``."""
+    return _fixture_module("lag_fmus")
+
+
+def model_fixtures():
+    """The fixture-model builder module ``fixtures/model_fmus.py``."""
+    return _fixture_module("model_fmus")
 
 
 @pytest.fixture(scope="session")
@@ -70,3 +80,18 @@ def exported_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     with ThreadPoolExecutor(max_workers=2) as pool:  # gcc runs in parallel
         return dict(zip(EXPORTS, pool.map(build, EXPORTS)))
 
+@pytest.fixture(scope="session")
+def model_fmus():
+    """{name: path} of the fixture models (``bouncing_ball``, ``stair``, ``terminate``,
+    ``feedthrough``, ``discrete_types``; ``_fmi2`` and ``_fmi3``; ME and CS in each)."""
+    return model_fixtures().build_model_fmus()
+
+
+@pytest.fixture(autouse=True)
+def _fmi2_log_proxy():
+    """After each test, point FMPy's FMI 2 logger proxy back at a logger that lives as long
+    as the process (a test that runs ``fmpy.simulate_fmu(..., logger=f)`` leaves it at a freed one)."""
+    yield
+    from blockrc.fmi.importing.instance import claim_fmi2_log_proxy
+
+    claim_fmi2_log_proxy()
