@@ -28,6 +28,7 @@ from typing import Any, Callable, Optional, Union
 import numpy as np
 
 from ..errors import (
+    SimulationTerminated,
     DiagramError,
     EventError,
     EventIterationError,
@@ -160,6 +161,8 @@ class Simulator:
         self._state: Optional[RunState] = None
         self._closed = False
         self._finalizer: Optional[weakref.finalize] = None
+        #: The request of a block that ended the run early, if one did.
+        self.terminated: Optional[SimulationTerminated] = None
         self.backend = (backend or NumericBackend)(self)
 
     # ------------------------------------------------------------ public
@@ -211,9 +214,12 @@ class Simulator:
         try:
             with InterruptGuard() as guard:
                 self.initialize()
-                while (span := self.next_interval(stop)) is not None:
-                    guard.check()
-                    self.backend.interval(*span)
+                try:
+                    while (span := self.next_interval(stop)) is not None:
+                        guard.check()
+                        self.backend.interval(*span)
+                except SimulationTerminated as end:
+                    self._terminate(end, stop)
         except (SimulationError, KeyboardInterrupt) as exc:
             exc.partial_result = self.result  # type: ignore[union-attr]
             self.close()
@@ -222,6 +228,19 @@ class Simulator:
             self.close()
             raise
         return self.result
+
+    def _terminate(self, end: SimulationTerminated, stop: float) -> None:
+        """A block asked to end the run (e.g. an FMU's terminateSimulation): stop at its time."""
+        st = self.state
+        t_end = min(float(end.context.get("time", st.t)), stop)
+        if t_end > st.t:  # it asked for an instant inside the coming interval: integrate up to it
+            self.backend.interval(st.t, t_end)
+        if st.final_point:
+            self.result.drop_last()
+        self.backend.record_final(st.t, self.backend.signals_now())
+        st.events_done = True
+        self.terminated = end
+        self.close()
 
     def close(self) -> None:
         """Close the run's resources (each exactly once); the run cannot continue."""

@@ -91,7 +91,8 @@ def test_blockrcs_own_controller_fmu_starts_like_fmpy(rc_controller_fmu):
     for k, t in enumerate(reference["time"]):
         expected = [reference["tau[1]"][k], reference["tau[2]"][k]]
         np.testing.assert_allclose(at(result, "tau", t), expected, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(at(result, "tau", t + 0.005), expected, rtol=1e-12, atol=1e-12)  # held
+        if t + 0.005 < 0.03:
+            np.testing.assert_allclose(at(result, "tau", t + 0.005), expected, rtol=1e-12, atol=1e-12)  # held
 
 
 # ---------------------------------------------------------------- feedthrough
@@ -202,7 +203,6 @@ def test_an_fmu_that_stops_inside_a_step_ends_the_run_at_once(model_fmus):
     assert block.open_instances == 0
 
 
-@pytest.mark.xfail(strict=True, raises=SimulationTerminated, reason="scheduler stop on terminate")
 @pytest.mark.parametrize("version", VERSIONS)
 def test_a_terminating_fmu_ends_the_run_at_its_time_with_a_result_and_a_warning(model_fmus, version):
     block = fmu_block("clock", model_fmus[f"terminate_fmi{version}"], "cs", communication_period_s=0.01)

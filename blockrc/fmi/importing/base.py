@@ -7,7 +7,7 @@ connecting one raises an error naming it (``docs/fmi-import.md``, "Variable type
 The block object is part of the immutable diagram: it holds the checked FMU
 archive, the variable groups and the default values. FMU *instances* are
 run-time resources; they are created per run and kept in a
-:class:`~blockrc.fmi.importing.lifetime.RunInstances` registry (see
+:class:`~blockrc.fmi.importing.run_instances.RunInstances`, the block's run resource (see
 ``docs/fmi-import.md``).
 """
 
@@ -21,7 +21,7 @@ from ...framework.block import LeafBlock
 from .archive import FmuArchive, open_fmu
 from .errors import FmuError
 from .instance import FmuInstance
-from .lifetime import RunInstances
+from .run_instances import BlockRuns
 from .variables import PortMap, VariableGroup, group_variables, identifier, variable_width
 
 Settings = list[tuple[VariableGroup, Any]]
@@ -132,7 +132,8 @@ class FmuBlockBase(LeafBlock):
         for g in self.parameter_groups:
             value = defaults[g.name]
             self.declare_parameter(g.name, value if g.width > 1 or len(g.variables) > 1 else value[0])
-        self._runs = RunInstances()
+        self._runs = BlockRuns()
+        self.declare_run_resource(self._runs.open, self._runs.close)
 
     # ------------------------------------------------------------ helpers
     def _set_default(self, defaults: dict[str, Any], by_var: dict[str, VariableGroup], key: str, value: Any) -> bool:
@@ -240,7 +241,7 @@ class FmuBlockBase(LeafBlock):
 
     def close(self) -> None:
         """Free every instance this block still holds (normally freed with their runs)."""
-        self._runs.release_all()
+        self._runs.close_all()
 
     @property
     def open_instances(self) -> int:

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import itertools
 import warnings
-import weakref
 from math import gcd
 from typing import Any, Mapping, Optional, Sequence
 
@@ -15,10 +13,11 @@ from ...framework.sample_time import TimeLike, to_fraction
 from .base import FmuBlockBase, feedthrough_ports
 from .errors import FmuError
 from .instance import FmuInstance, OutputReader
-from .lifetime import current_run
+from .run_instances import RunInstances
 from .variables import PortMap
 
-_RUN_IDS = itertools.count(1)
+#: The key of the run's instance in its RunInstances.
+_INSTANCE = "cs"
 
 
 class CoSimulationFmu(FmuBlockBase):
@@ -136,8 +135,6 @@ class CoSimulationFmu(FmuBlockBase):
             self._feed[g.name] = [names.index(d) for d in deps]
         self._start_inputs = [g.start() for g in self.input_groups]
         self._initial: dict[bytes, np.ndarray] = {}
-        #: (run id(), parameter key) -> the run number of an instance created for the first hit's outputs
-        self._first_hit: dict[tuple[int, bytes], int] = {}
         y0 = self._initial_outputs(self.parameters)
         self.declare_discrete_state(np.concatenate([[0.0], y0]))
         for g in self.output_groups:
@@ -147,18 +144,23 @@ class CoSimulationFmu(FmuBlockBase):
         self.declare_periodic_update(self.period, self.offset, self._fmu_update)
 
     # ------------------------------------------------------------ callbacks
+    # The discrete state is [phase, outputs...]: phase 0 before the run's first
+    # step, 1 while its instance steps, -1 once the FMU asked to end. The instance
+    # itself lives in the run's resource (``x.resource``, a RunInstances).
+
     def _output_callback(self, port: str, feed: list[int]) -> Any:
         sl = self._out_slices[port]
         group = next(g for g in self.output_groups if g.name == port)
 
         def output(t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
             xd = x.discrete
-            run = xd[0]
-            if run == 0.0:
-                return self._first_outputs(t, u, p)[sl.start - 1: sl.stop - 1]
-            if run < 0.0 or not feed:
+            phase = xd[0]
+            runs = self._runs.of(x.resource)
+            if phase == 0.0:
+                return self._first_outputs(t, u, p, runs)[sl.start - 1: sl.stop - 1]
+            if phase < 0.0 or not feed:
                 return xd[sl]
-            inst = self._instance_of(int(run), t)
+            inst = self._instance_of(runs, t)
             try:
                 self._set_inputs(inst, u, feed)
                 channel = inst.cache.get(port)
@@ -167,7 +169,7 @@ class CoSimulationFmu(FmuBlockBase):
                 y = channel.get(inst)
                 inst.fail_non_finite(inst.get_real_function, y, "output", t)
             except FmuError:
-                self._runs.release(int(run))
+                runs.release(_INSTANCE)
                 raise
             return y
 
@@ -175,15 +177,14 @@ class CoSimulationFmu(FmuBlockBase):
 
     def _fmu_update(self, t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
         xd = x.discrete
-        run = int(xd[0])
-        if run > 0:
-            inst = self._runs.get(run)
-            if inst is None:
-                inst = self._instance_of(run, t)
-        elif run < 0:
+        phase = xd[0]
+        runs = self._runs.of(x.resource)
+        if phase > 0:
+            inst = self._instance_of(runs, t)
+        elif phase < 0:
             self._end_run(t, t)
         else:
-            run, inst = self._adopt_first_instance(t, u, p)
+            inst = self._adopt_first_instance(t, u, p, runs)
         h = self._next_hit(t) - t
         try:
             self._set_inputs(inst, u, self._all_inputs)
@@ -197,22 +198,18 @@ class CoSimulationFmu(FmuBlockBase):
             inst.fail_non_finite(inst.get_real_function, xd_next[1:], "output after doStep",
                                  t + h if reached is None else reached)
         except FmuError:
-            self._runs.release(run)
+            runs.release(_INSTANCE)
             raise
         if reached is None:
-            xd_next[0] = run
+            xd_next[0] = 1.0
             return xd_next
-        self._runs.release(run)  # terminate + freeInstance: the FMU asked to end
+        runs.release(_INSTANCE)  # terminate + freeInstance: the FMU asked to end
         if reached < t + h - 1e-9 * max(h, abs(t)):
             self._end_run(t, reached)  # it stopped inside the step: the run ends there
-        xd_next[0] = -run  # shown at the next hit, where the run ends
+        xd_next[0] = -1.0  # shown at the next hit, where the run ends
         return xd_next
 
     # ------------------------------------------------------------ instances
-    def _first_key(self, p: Mapping[str, Any]) -> tuple[Optional[Any], tuple[int, bytes]]:
-        owner = current_run()
-        return owner, (id(owner), self.parameter_key(p))
-
     def _first_inputs(self, u: Sequence[Any]) -> list[np.ndarray]:
         """The inputs to initialise with: the actual ones, a not-yet-evaluated (NaN) port at its start value."""
         out = []
@@ -227,7 +224,7 @@ class CoSimulationFmu(FmuBlockBase):
     def _signature(t: float, inputs: Sequence[np.ndarray]) -> bytes:
         return np.asarray([t], dtype=float).tobytes() + b"".join(np.asarray(v, dtype=float).tobytes() for v in inputs)
 
-    def _first_outputs(self, t: float, u: Sequence[Any], p: Mapping[str, Any]) -> np.ndarray:
+    def _first_outputs(self, t: float, u: Sequence[Any], p: Mapping[str, Any], runs: RunInstances) -> np.ndarray:
         """Outputs at the first hit, from the run's instance initialised with the inputs at ``t``.
 
         Before the first hit (``t`` is not a hit: offset > 0, S4) they are the
@@ -235,48 +232,40 @@ class CoSimulationFmu(FmuBlockBase):
         """
         if not self._is_hit(t):
             return self._initial_outputs(p)
-        owner, key = self._first_key(p)
         inputs = self._first_inputs(u)
         signature = self._signature(t, inputs)
-        run = self._first_hit.get(key)
-        inst = self._runs.get(run) if run is not None else None
+        inst = runs.get(_INSTANCE)
         if inst is not None and inst.cache["initialised_with"] == signature:
             return inst.cache["first_outputs"]
-        if run is not None:
-            self._runs.release(run)  # initialised with other inputs: start again with these
-        run = next(_RUN_IDS)
+        if inst is not None:
+            runs.release(_INSTANCE)  # initialised with other inputs: start again with these
         try:
-            inst = self._runs.add(run, lambda: self._start(t, inputs, p), owner)
+            inst = runs.add(_INSTANCE, lambda: self._start(t, inputs, p))
         except FmuError:
             if any(np.any(v != 0.0) for v in inputs):
                 raise
             # inputs all zero: the scheduler's values before the first hit (S4); an FMU that refuses
             # zero inputs shows its outputs after initialisation with their start values instead
             return self._initial_outputs(p)
-        if owner is None:  # outside a run: a throwaway instance
+        if runs is self._runs.outside:  # outside a run: a throwaway instance
             try:
                 return inst.cache["first_outputs"]
             finally:
-                self._runs.release(run)
-        self._first_hit[key] = run
-        weakref.finalize(owner, self._first_hit.pop, key, None)
+                runs.release(_INSTANCE)
         return inst.cache["first_outputs"]
 
-    def _adopt_first_instance(self, t: float, u: Sequence[Any], p: Mapping[str, Any]) -> tuple[int, FmuInstance]:
+    def _adopt_first_instance(self, t: float, u: Sequence[Any], p: Mapping[str, Any], runs: RunInstances) -> FmuInstance:
         """The run's instance at its first step: the one the outputs came from, if initialised with these inputs."""
-        owner, key = self._first_key(p)
         inputs = self._first_inputs(u)
-        run = self._first_hit.pop(key, None)
-        inst = self._runs.get(run) if run is not None else None
+        inst = runs.get(_INSTANCE)
         if inst is not None and inst.cache["initialised_with"] == self._signature(t, inputs):
-            return run, inst  # type: ignore[return-value]
-        if run is not None:
-            self._runs.release(run)
-        run = next(_RUN_IDS)
-        return run, self._runs.add(run, lambda: self._start(t, inputs, p), owner)
+            return inst
+        if inst is not None:
+            runs.release(_INSTANCE)
+        return runs.add(_INSTANCE, lambda: self._start(t, inputs, p))
 
-    def _instance_of(self, run: int, t: float) -> FmuInstance:
-        inst = self._runs.get(run)
+    def _instance_of(self, runs: RunInstances, t: float) -> FmuInstance:
+        inst = runs.get(_INSTANCE)
         if inst is None:
             raise FmuError(
                 "the FMU instance of this run was already freed", block=self.name, fmu=self.archive.label, time=t,

@@ -9,7 +9,6 @@ import numpy as np
 from .base import FmuBlockBase, feedthrough_ports
 from .errors import FmuError
 from .instance import FmuInstance, OutputReader
-from .lifetime import current_run
 from .variables import PortMap
 
 
@@ -105,13 +104,13 @@ class ModelExchangeFmu(FmuBlockBase):
 
     # ------------------------------------------------------------ callbacks
     def _fmu_derivative(self, t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
-        inst = self._instance(t, p)
+        inst = self._instance(t, p, x.resource)
         try:
             self._sync(inst, t, x.continuous, u, range(len(self.input_groups)))
             dx = inst.get_derivatives(self.n_states)
             inst.fail_non_finite(inst.derivatives_function, dx, "state derivative", t)
         except FmuError:
-            self._forget(inst)
+            self._forget(inst, x.resource)
             raise
         return dx
 
@@ -119,7 +118,7 @@ class ModelExchangeFmu(FmuBlockBase):
         sl = self._out_slices[port]
 
         def output(t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
-            inst = self._instance(t, p)
+            inst = self._instance(t, p, x.resource)
             try:
                 self._sync(inst, t, x.continuous, u, feed)
                 cache = inst.cache
@@ -128,19 +127,20 @@ class ModelExchangeFmu(FmuBlockBase):
                     inst.fail_non_finite(inst.get_real_function, y, "output", t)
                     cache["y"], cache["y_generation"] = y, cache["generation"]
             except FmuError:
-                self._forget(inst)
+                self._forget(inst, x.resource)
                 raise
             return inst.cache["y"][sl]
 
         return output
 
     # ------------------------------------------------------------ instances
-    def _instance(self, t: float, p: Mapping[str, Any]) -> FmuInstance:
-        owner = current_run()
-        key = (id(owner) if owner is not None else None, self.parameter_key(p))
-        inst = self._runs.get(key)
+    def _instance(self, t: float, p: Mapping[str, Any], resource: Any) -> FmuInstance:
+        """The run's instance for the parameters ``p`` (created on first use)."""
+        runs = self._runs.of(resource)
+        key = self.parameter_key(p)
+        inst = runs.get(key)
         if inst is None:
-            inst = self._runs.add(key, lambda: self._start(t, p), owner)
+            inst = runs.add(key, lambda: self._start(t, p))
             inst.cache = {"generation": 0, "key": key, "inputs": [inst.channel([g]) for g in self.input_groups],
                           "outputs": OutputReader(inst, self.output_groups)}
         return inst
@@ -150,8 +150,8 @@ class ModelExchangeFmu(FmuBlockBase):
         inst.initialize(t, self.run_settings(p))
         return inst
 
-    def _forget(self, inst: FmuInstance) -> None:
-        self._runs.release(inst.cache["key"])
+    def _forget(self, inst: FmuInstance, resource: Any) -> None:
+        self._runs.of(resource).release(inst.cache["key"])
 
     def _sync(self, inst: FmuInstance, t: float, x: np.ndarray, u: Any, ports: Any) -> None:
         """Set time, states and the inputs ``ports`` where they changed."""
