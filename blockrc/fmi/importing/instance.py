@@ -290,6 +290,8 @@ class FmuInstance:
         weakref.finalize(self, self._h.release)
         _LIVE.add(number)
         self.time = float("nan")
+        #: Model Exchange: the next time event the FMU announced (inf: none).
+        self.next_event_time = float("inf")
         self._step: Optional[tuple[Any, ...]] = None
         #: Per-instance memo of the values last set (used by the Model Exchange block).
         self.cache: dict[Any, Any] = {}
@@ -445,8 +447,8 @@ class FmuInstance:
     def initialize(self, start_time: float, settings: Sequence[tuple[VariableGroup, Any]]) -> None:
         """Set start values, parameters and inputs, then run the initialisation.
 
-        Model Exchange FMUs then run the event iteration and enter continuous-time
-        mode; a time event announced at initialisation raises (not supported).
+        Model Exchange FMUs then run the event iteration (the next time event it
+        announces is kept in ``next_event_time``) and enter continuous-time mode.
         """
         fmu = self.fmu
         self.time = float(start_time)
@@ -461,32 +463,47 @@ class FmuInstance:
         self.call(fmu.exitInitializationMode)
         self._h.initialized = True
         if self.kind == "me":
-            self.event_iteration()
+            next_time, terminate = self.event_iteration()
+            if terminate:
+                self.release()
+                raise FmuRunError(
+                    "the FMU asked to terminate the simulation during its initialisation", block=self.block,
+                    fmu=self.archive.label, status="terminateSimulation = true", time=self.time,
+                )
+            self.next_event_time = next_time
             self.call(fmu.enterContinuousTimeMode)
 
-    def event_iteration(self) -> None:
-        """Run ``newDiscreteStates`` / ``updateDiscreteStates`` to a fixed point."""
+    def event_iteration(self) -> tuple[float, bool]:
+        """Run ``newDiscreteStates`` / ``updateDiscreteStates`` to a fixed point.
+
+        Returns ``(next_time, terminate)``: the next time event the FMU announces
+        (``inf`` for none) and whether it asks to end the simulation.
+        """
         fmu = self.fmu
         update = fmu.newDiscreteStates if self.major == 2 else fmu.updateDiscreteStates
         for _ in range(1000):
             need, terminate, _, _, next_defined, next_time = self.call(update)
             if terminate:
-                self.release()
-                raise FmuRunError(
-                    "the FMU asked to terminate the simulation", block=self.block, fmu=self.archive.label,
-                    function=update.__name__, status="terminateSimulation = true", time=self.time,
-                )
-            if next_defined:
-                self.release()
-                raise FmuError(
-                    "the Model Exchange FMU announces a time event, which blockrc cannot schedule yet",
-                    block=self.block, fmu=self.archive.label, function=f"fmi{self.major}{'NewDiscreteStates' if self.major == 2 else 'UpdateDiscreteStates'}",
-                    found=f"next event time {next_time!r} s",
-                    hint="use the FMU's Co-Simulation interface, or see docs/fmi-import.md (needed scheduler hook)",
-                )
+                return float("inf"), True
             if not need:
-                return
+                return (float(next_time) if next_defined else float("inf")), False
         raise FmuRunError("the FMU's event iteration does not converge", block=self.block, fmu=self.archive.label, time=self.time)
+
+    def enter_event_mode(self) -> None:
+        """Model Exchange: from continuous-time mode into event mode."""
+        fmu = self.fmu
+        if self.major == 2:
+            self.call(fmu.enterEventMode)
+        else:
+            self.call(fmu.enterEventMode)
+
+    def enter_continuous_time_mode(self) -> None:
+        self.call(self.fmu.enterContinuousTimeMode)
+
+    def get_event_indicators(self, n: int) -> np.ndarray:
+        z = np.empty(n)
+        self.call(self.fmu.getEventIndicators, z.ctypes.data_as(_DOUBLE_P), n)
+        return z
 
     def do_step(self, t: float, h: float) -> Optional[float]:
         """``doStep(t, h)``; the instance's time becomes ``t + h``.

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any, Mapping, Optional
 
 import numpy as np
 
+from ...errors import SimulationTerminated, SimulationWarning
 from .base import FmuBlockBase, feedthrough_ports
 from .errors import FmuError
 from .instance import FmuInstance, OutputReader
@@ -43,16 +45,24 @@ class ModelExchangeFmu(FmuBlockBase):
     parameters, start_values, port_map, build_from_sources
         See :class:`~blockrc.fmi.importing.base.FmuBlockBase`.
     ignore_event_indicators : bool
-        blockrc's scheduler does not locate zero crossings, so an FMU with event
-        indicators (state events) is refused. ``True`` accepts it anyway and
-        never handles its state events -- only right if they never fire.
+        ``True`` leaves the FMU's event indicators unwatched (faster, and right
+        only if they never cross). Default False.
+
+    Events
+    ------
+    The FMU's event indicators are the block's witness ``event_indicators`` (every
+    element, both directions): the scheduler locates their crossings (rule E1).
+    The ``nextEventTime`` the FMU announces after initialisation and after each
+    event is the block's time event ``next_event_time``. At either, the block
+    enters event mode, runs ``newDiscreteStates`` / ``updateDiscreteStates`` to a
+    fixed point, returns to continuous-time mode and reads the new states (the
+    reset). An FMU that asks to terminate ends the run there with a
+    :class:`~blockrc.errors.SimulationWarning`.
 
     Notes
     -----
-    Time events are not supported: an FMU announcing one at initialisation
-    raises :class:`~blockrc.errors.FmuError`. ``completedIntegratorStep`` is not
-    called (the solver has no per-step hook); FMUs that need it are not
-    supported. Each run (Simulator) gets its own instance per parameter set,
+    ``completedIntegratorStep`` is not called (the solver has no per-step hook);
+    FMUs that need it are not supported. Each run (Simulator) gets its own instance per parameter set,
     freed with the run; since every call sets the whole input of the model
     (t, x, u), the instance holds no state of the run besides its parameters.
     Changing a parameter in the context does not recompute the initial state:
@@ -69,12 +79,7 @@ class ModelExchangeFmu(FmuBlockBase):
             build_from_sources=build_from_sources,
         )
         md = self.archive.model_description
-        if md.numberOfEventIndicators and not ignore_event_indicators:
-            raise FmuError(
-                "the Model Exchange FMU has event indicators (state events), which blockrc cannot locate yet",
-                block=name, fmu=self.archive.label, found=f"{md.numberOfEventIndicators} event indicator(s)",
-                hint="use the FMU's Co-Simulation interface, or ignore_event_indicators=True if they never fire",
-            )
+        self.n_indicators = 0 if ignore_event_indicators else int(md.numberOfEventIndicators or 0)
         self.n_states = int(md.numberOfContinuousStates)
         for g in self.input_groups:
             self.declare_input(g.name, g.width)
@@ -97,6 +102,10 @@ class ModelExchangeFmu(FmuBlockBase):
             from ...framework.sample_time import Continuous
 
             self.declare_sample_time(Continuous())
+        if self.n_indicators:  # state events: the FMU's event indicators, located by the scheduler
+            self.declare_witness("event_indicators", self._fmu_indicators, "both", width=self.n_indicators,
+                                 reset=self._fmu_event)
+        self.declare_time_event("next_event_time", self._fmu_next_time, reset=self._fmu_event)
         names = [g.name for g in self.input_groups]
         for g in self.output_groups:
             deps = feedthrough_ports(md, g, self.input_groups)
@@ -113,6 +122,42 @@ class ModelExchangeFmu(FmuBlockBase):
             self._forget(inst, x.resource)
             raise
         return dx
+
+    def _fmu_indicators(self, t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
+        inst = self._instance(t, p, x.resource)
+        try:
+            self._sync(inst, t, x.continuous, u, range(len(self.input_groups)))
+            z = inst.get_event_indicators(self.n_indicators)
+            inst.fail_non_finite("fmi%dGetEventIndicators" % inst.major, z, "event indicator", t)
+        except FmuError:
+            self._forget(inst, x.resource)
+            raise
+        return z
+
+    def _fmu_next_time(self, t: float, x: Any, p: Mapping[str, Any]) -> float:
+        return self._instance(t, p, x.resource).next_event_time
+
+    def _fmu_event(self, t: float, x: Any, u: Any, p: Mapping[str, Any]) -> np.ndarray:
+        """An event of the FMU (a crossing or its time event): event mode, iteration, new states."""
+        inst = self._instance(t, p, x.resource)
+        try:
+            self._sync(inst, t, x.continuous, u, range(len(self.input_groups)))
+            inst.enter_event_mode()
+            next_time, terminate = inst.event_iteration()
+            if terminate:
+                message = f"the FMU asked to end the simulation at t = {t!r} s"
+                warnings.warn(SimulationWarning(f"{message} (block {self.name!r}, FMU {self.archive.label})"), stacklevel=2)
+                raise SimulationTerminated(message, block=self.name, fmu=self.archive.label, time=t)
+            inst.enter_continuous_time_mode()
+            inst.next_event_time = next_time
+            x_new = inst.get_states(self.n_states) if self.n_states else np.zeros(0)
+            inst.fail_non_finite("fmi%dGetContinuousStates" % inst.major, x_new, "state after an event", t)
+            inst.cache["x"] = x_new.tobytes()
+            inst.cache["generation"] += 1
+        except FmuError:
+            self._forget(inst, x.resource)
+            raise
+        return x_new
 
     def _output_callback(self, port: str, feed: list[int]) -> Any:
         sl = self._out_slices[port]
