@@ -45,7 +45,7 @@ class IntervalData(NamedTuple):
 def _grid(ta: float, tb: float, nodes: np.ndarray) -> np.ndarray:
     times = ta + (tb - ta) * nodes
     times[-1] = tb
-    return times
+    return np.minimum(np.maximum.accumulate(times), tb)  # sorted even when the interval is a few ulp long
 
 
 class CompiledEngine:
@@ -217,6 +217,8 @@ class InterpretedEngine:
         self.layout = layout
         self.options = options
         self.nodes = unit_nodes(options.nodes)
+        #: A bound on right-hand-side evaluations per solve (None: no bound).
+        self.max_evaluations: Optional[int] = None
 
     def _xd_list(self, xd: np.ndarray) -> list[np.ndarray]:
         return [xd[sl] for sl in self.layout.xd]
@@ -225,7 +227,14 @@ class InterpretedEngine:
         num = self.numeric
         xd = self._xd_list(data.xd)
 
+        calls = [0]
+        limit = self.max_evaluations
+
         def fun(t: float, x: np.ndarray) -> np.ndarray:
+            calls[0] += 1
+            if limit is not None and calls[0] > limit:
+                raise SolverError("the integrator (solve_ivp) took too many steps", time=f"at t = {t!r} s",
+                                  expected=f"at most {limit} evaluations")
             sig = num.signals(t, x, xd, data.held, data.hist, data.p, data.ext, res=data.res)
             return num.derivatives(t, x, xd, sig, data.hist, data.p, data.res)
 
@@ -248,7 +257,11 @@ class InterpretedEngine:
     def integrate(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> Interval:
         times = _grid(ta, tb, self.nodes)
         if self.layout.nx and tb > ta:
-            xs = self._solve(ta, tb, xc0, data, times).y.T
+            if np.all(np.diff(times) > 0):
+                xs = self._solve(ta, tb, xc0, data, times).y.T
+            else:  # an interval a few ulp long: solve_ivp wants strictly increasing output times
+                xs = np.tile(self._solve(ta, tb, xc0, data, None).y[:, -1], (len(times), 1))
+                xs[0] = xc0
         else:
             xs = np.tile(xc0, (len(times), 1))
         sig = np.array([self.signals_at(t, x, data) for t, x in zip(times, xs)])

@@ -78,6 +78,10 @@ def check_time(value: Any, what: str) -> float:
     return out
 
 
+#: Right-hand-side evaluations allowed when re-running a failed interval to name the culprit.
+DIAGNOSIS_EVALUATIONS = 20_000
+
+
 class Simulator:
     """Advances one run of a diagram through time.
 
@@ -403,8 +407,10 @@ class Simulator:
         self._finalizer = weakref.finalize(self, _close_all, opened)
 
     def _diagnose(self, ta: float, tb: float, data: IntervalData) -> None:
-        """Re-run the interval block by block to name the block that produced NaN."""
+        """Re-run the interval block by block to name the block that produced NaN
+        (at most :data:`DIAGNOSIS_EVALUATIONS` evaluations: a diagnosis never hangs)."""
         probe = InterpretedEngine(self.numeric, self.layout, self.options.with_(rtol=1e-6, atol=1e-8, method="RK45"))
+        probe.max_evaluations = DIAGNOSIS_EVALUATIONS
         try:
             probe.integrate(ta, tb, self.state.xc, data)
         except NonFiniteValueError:

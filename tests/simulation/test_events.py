@@ -204,7 +204,7 @@ def test_pulse_train_edges_land_exactly(path):
     edges = [float(e) for e in r.events if e.kind == "time"]
     expected = [0.05 + (n // 2) * 0.3 + (n % 2) * 0.1 for n in range(7)]
     assert edges == expected
-    assert abs(r["i.y"][-1, 0] - 2.0 * 0.1 * 4) < 1e-12
+    assert abs(r["i.y"][-1, 0] - 2.0 * (3 * 0.1 + 0.05)) < 1e-12  # three pulses and half of the fourth
 
 
 def test_time_event_that_does_not_advance_is_a_named_error():
