@@ -112,23 +112,32 @@ class FlatSystem:
     # ------------------------------------------------------------ queries
     def leaf(self, path: str) -> Leaf:
         """The leaf at full path ``path`` (the top diagram's name may be omitted)."""
-        if path in self._by_path:
-            return self._by_path[path]
-        full = f"{self.diagram.name}/{path}"
-        if full in self._by_path:
-            return self._by_path[full]
-        raise DiagramError("no leaf block at this path", block=path, expected=f"one of {list(self._by_path)[:8]} ...")
+        leaf = self._find_leaf(path)
+        if leaf is None:
+            raise DiagramError("no leaf block at this path", block=repr(path),
+                               expected=f"one of {list(self._by_path)[:8]} ...")
+        return leaf
+
+    def _find_leaf(self, path: str) -> Optional[Leaf]:
+        return self._by_path.get(path) or self._by_path.get(f"{self.diagram.name}/{path}")
 
     def signal(self, name: str) -> Signal:
         """The signal named ``"path.port"`` (top name optional) or an exported output name."""
         if name in self.outputs:
             return self.signals[self.outputs[name]]
         path, _, port = name.rpartition(".")
-        leaf = self.leaf(path)
-        names = leaf.block.output_names
-        if port not in names:
-            raise DiagramError("no such output port", block=leaf.path, port=port, expected=f"one of {list(names)}")
-        return self.signals[leaf.output_signals[names.index(port)]]
+        leaf = self._find_leaf(path) if path else None
+        if leaf is None or port not in leaf.block.output_names:
+            raise DiagramError(
+                "unknown signal", signal=repr(name),
+                block=None if leaf is None else leaf.path,
+                expected="an exported output or a block output 'path.port'"
+                + ("" if leaf is None else f" with port one of {list(leaf.block.output_names)}"),
+                outputs=", ".join(self.outputs) or "none",
+                block_outputs=", ".join(s.name for s in self.signals[:8] if s.leaf >= 0)
+                + (" ..." if len(self.signals) > 8 else ""),
+            )
+        return self.signals[leaf.output_signals[leaf.block.output_names.index(port)]]
 
     @property
     def total_width(self) -> int:
@@ -137,39 +146,53 @@ class FlatSystem:
 
     # ------------------------------------------------------------ flattening
     def _flatten(self, diagram: "Diagram", prefix: str) -> None:
+        # An explicit stack, not recursion: subsystems may nest deeper than Python's
+        # stack. Leaves and wires come out in the order of a depth-first walk.
         from .diagram import Diagram
 
-        for child in diagram.blocks:
-            path = f"{prefix}/{child.name}"
-            if isinstance(child, Diagram):
-                self._flatten(child, path)
+        stack = [(diagram, prefix, iter(diagram.blocks))]
+        while stack:
+            node, node_path, children = stack[-1]
+            child = next(children, None)
+            if child is None:
+                stack.pop()
+                for c in node.connections:
+                    src = self._resolve_source(c.source, node_path)
+                    for dst in self._resolve_destination(c.destination, node_path):
+                        self._wires.append((src, dst))
+            elif isinstance(child, Diagram):
+                path = f"{node_path}/{child.name}"
+                stack.append((child, path, iter(child.blocks)))
             else:
+                path = f"{node_path}/{child.name}"
                 leaf = Leaf(len(self.leaves), path, child)  # type: ignore[arg-type]
                 self.leaves.append(leaf)
                 self._by_path[path] = leaf
-        for c in diagram.connections:
-            src = self._resolve_source(c.source, prefix)
-            for dst in self._resolve_destination(c.destination, prefix):
-                self._wires.append((src, dst))
 
     def _resolve_source(self, ref: PortRef, prefix: str) -> LeafPort:
         from .diagram import Diagram
 
         path = f"{prefix}/{ref.block.name}"
-        if isinstance(ref.block, Diagram):
-            inner = ref.block.exported_outputs[ref.name]
-            return self._resolve_source(inner, path)
+        while isinstance(ref.block, Diagram):
+            ref = ref.block.exported_outputs[ref.name]
+            path = f"{path}/{ref.block.name}"
         leaf = self._by_path[path]
         return (leaf.index, leaf.block.output_names.index(ref.name))
 
     def _resolve_destination(self, ref: PortRef, prefix: str) -> list[LeafPort]:
         from .diagram import Diagram
 
-        path = f"{prefix}/{ref.block.name}"
-        if isinstance(ref.block, Diagram):
-            return [d for inner in ref.block.exported_inputs[ref.name] for d in self._resolve_destination(inner, path)]
-        leaf = self._by_path[path]
-        return [(leaf.index, leaf.block.input_names.index(ref.name))]
+        found: list[LeafPort] = []
+        pending = [(ref, f"{prefix}/{ref.block.name}")]
+        while pending:
+            ref, path = pending.pop()
+            if isinstance(ref.block, Diagram):
+                inner = ref.block.exported_inputs[ref.name]
+                pending.extend((r, f"{path}/{r.block.name}") for r in reversed(inner))
+                continue
+            leaf = self._by_path[path]
+            found.append((leaf.index, leaf.block.input_names.index(ref.name)))
+        return found
 
     def _signal_of_source(self, ref: PortRef, prefix: str) -> int:
         li, pi = self._resolve_source(ref, prefix)

@@ -78,6 +78,7 @@ def connect(workers: Optional[int] = 2, scheduler: Optional[str] = None) -> Iter
         The scheduler cannot be reached or has no worker within
         :data:`CONNECT_TIMEOUT_S`.
     """
+    import dask
     from distributed import Client, LocalCluster
 
     start = time.perf_counter()
@@ -87,10 +88,13 @@ def connect(workers: Optional[int] = 2, scheduler: Optional[str] = None) -> Iter
             if workers is None or isinstance(workers, bool) or int(workers) < 1:
                 raise ParameterError("a local cluster needs at least one worker", parameter="workers",
                                      found=repr(workers))
-            cluster = LocalCluster(
-                n_workers=int(workers), threads_per_worker=1, processes=True,
-                dashboard_address=":0", silence_logs=logging.ERROR,
-            )
+            # no retries by Dask itself: the sweep sees each worker death at once and
+            # reruns the lost cells one by one (blockrc.sweep.lost_cells)
+            with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+                cluster = LocalCluster(
+                    n_workers=int(workers), threads_per_worker=1, processes=True,
+                    dashboard_address=":0", silence_logs=logging.ERROR,
+                )
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)

@@ -74,9 +74,12 @@ def _differences(a: dict, b: dict, prefix: str = "") -> str:
 
 
 def pending_cells(cells: Iterable[Cell], done: set[str]) -> Iterator[Cell]:
-    """The cells whose keys are not in ``done``, in order."""
+    """The cells whose keys are not in ``done``, in order, each once (a repeated cell is dropped)."""
+    seen: set[str] = set()
     for cell in cells:
-        if cell_key(cell) not in done:
+        key = cell_key(cell)
+        if key not in done and key not in seen:
+            seen.add(key)
             yield cell
 
 

@@ -10,10 +10,17 @@ flat however many cells the sweep has: neither futures nor results accumulate.
 
 With ``workers=0`` (and no scheduler) the groups run in the driver process, one
 after the other, through the same code.
+
+Faults: the target is sent with each task (never scattered), the cells of a task
+lost with its worker are run again one by one at the end (:mod:`.lost_cells`), a
+cell listed twice runs once, and the store's writer lock keeps a second sweep
+out (:mod:`.lock`). See ``docs/sweep.md`` (What a sweep survives).
 """
 
 from __future__ import annotations
 
+import logging
+import numbers
 import sys
 import time
 from dataclasses import dataclass
@@ -25,9 +32,14 @@ from tqdm import tqdm
 from ..errors import BlockrcError, ParameterError
 from .cells import Cell, cell_key
 from .cluster import ClusterInfo, connect
+from .lost_cells import DEFAULT_WORKER_RETRIES, loss_text, run_alone
 from .resume import grouped, open_for, pending_cells
 from .store import CellOutcome, ResultStore
-from .target import SweepTarget, run_group_task, worker_name
+from .target import SweepTarget
+from .tasks import TaskPool, worker_addresses
+
+logger = logging.getLogger(__name__)
+
 
 class SweepError(BlockrcError, RuntimeError):
     """A sweep could not deliver the results asked for (failed cells)."""
@@ -62,6 +74,13 @@ class SweepSummary:
         The results store.
     worker_s : float
         Sum over the computed runs of their time on the workers [s].
+    repeated : int
+        Cells listed more than once (each was run once; not counted in ``cells``).
+    rerun : int
+        Cells run again alone because their task was lost with a worker.
+    worker_deaths : int
+        Of the ``failed`` cells, those stored as failed because their worker died
+        each time they ran alone.
     """
 
     cells: int
@@ -73,6 +92,9 @@ class SweepSummary:
     cluster: Optional[ClusterInfo]
     store: str
     worker_s: float = 0.0
+    repeated: int = 0
+    rerun: int = 0
+    worker_deaths: int = 0
 
     @property
     def done(self) -> int:
@@ -99,6 +121,11 @@ class SweepSummary:
              + (f", {self.worker_s / self.computed:.3f} s per run" if self.computed else "")),
             ("store", self.store),
         ]
+        if self.repeated:
+            lines.insert(1, ("repeated", f"{self.repeated} cell(s) listed more than once, run once"))
+        if self.rerun:
+            lines.insert(-5, ("lost workers", f"{self.rerun} cell(s) run again alone after their worker died, "
+                                              f"{self.worker_deaths} of them failed each time"))
         return "\n".join(f"{label:<14}{value}" for label, value in lines)
 
 
@@ -115,6 +142,7 @@ def run_sweep(
     window: Optional[int] = None,
     progress: bool = True,
     use_batch: bool = True,
+    worker_retries: int = DEFAULT_WORKER_RETRIES,
 ) -> SweepSummary:
     """Run every cell of ``cells`` not yet in ``store`` and store each result.
 
@@ -125,9 +153,11 @@ def run_sweep(
         :class:`~.model_target.ModelFileTarget`).
     cells : iterable of dict
         The cells (:class:`~.space.ParameterGrid`, :class:`~.space.ParameterSample`
-        or any re-iterable of dicts); iterated twice (to count, then to run).
+        or any re-iterable of dicts); iterated twice (to count, then to run). A
+        cell listed twice runs once.
     store : str, Path or ResultStore
-        The results store (SQLite file).
+        The results store (SQLite file). The sweep holds its writer lock while
+        it runs.
     workers : int
         Worker processes of the local Dask cluster; 0 runs in this process.
     scheduler : str, optional
@@ -144,72 +174,118 @@ def run_sweep(
         Show a tqdm progress bar (with ETA) on stderr.
     use_batch : bool
         Use ``blockrc.simulation.simulate_batch`` when the engine has it.
+    worker_retries : int
+        Further tries of a cell whose worker dies while it runs alone, before it
+        is stored as failed (:mod:`.lost_cells`).
 
     Returns
     -------
     SweepSummary
+
+    Raises
+    ------
+    StoreError
+        The store cannot be written, belongs to another target, already holds
+        results without ``resume``, or another sweep is writing it.
     """
-    if isinstance(batch_size, bool) or int(batch_size) < 1:
+    if isinstance(batch_size, bool) or not isinstance(batch_size, numbers.Integral) or batch_size < 1:
         raise ParameterError("batch_size must be a positive integer", parameter="batch_size", found=repr(batch_size))
+    if isinstance(worker_retries, bool) or not isinstance(worker_retries, numbers.Integral) or worker_retries < 0:
+        raise ParameterError("worker_retries must be an integer >= 0", parameter="worker_retries",
+                             found=repr(worker_retries))
     owns_store = not isinstance(store, ResultStore)
     db = ResultStore(store) if owns_store else store
     try:
-        done = open_for(db, target, resume)
-        n_cells = 0
-        n_pending = 0
-        first: Optional[Cell] = None
-        for cell in cells:
-            n_cells += 1
-            if first is None:
-                first = cell
-            if cell_key(cell) not in done:
-                n_pending += 1
-        if first is not None:
-            target.validate(first)  # names and types, before any worker starts
-        groups = grouped(pending_cells(cells, done), target, int(batch_size))
-        if client is not None:
-            info = ClusterInfo(client.scheduler.address, len(client.scheduler_info(n_workers=-1)["workers"]), 0.0, False)
-            counts, wall = _on_dask(client, info, target, groups, db, n_pending, window, progress, use_batch)
-        elif scheduler is None and workers == 0:
-            info = None
-            counts, wall = _in_process(target, groups, db, n_pending, progress, use_batch)
-        else:
-            with connect(workers, scheduler) as (dask_client, info):
-                counts, wall = _on_dask(dask_client, info, target, groups, db, n_pending, window, progress, use_batch)
-        computed, failed, n_groups, worker_s = counts
-        return SweepSummary(n_cells, n_cells - n_pending, computed, failed, n_groups, wall, info, str(db.path),
-                            worker_s)
+        with db.writing():
+            return _run_locked(target, cells, db, workers, scheduler, client, resume, int(batch_size), window,
+                               progress, use_batch, int(worker_retries))
     finally:
         if owns_store:
             db.close()
+
+
+def _run_locked(
+    target: SweepTarget, cells: Iterable[Cell], db: ResultStore, workers: int, scheduler: Optional[str],
+    client: Any, resume: bool, batch_size: int, window: Optional[int], progress: bool, use_batch: bool,
+    worker_retries: int,
+) -> SweepSummary:
+    done = open_for(db, target, resume)
+    n_cells = n_pending = repeated = 0
+    seen: set[str] = set()
+    first: Optional[Cell] = None
+    for cell in cells:
+        key = cell_key(cell)
+        if key in seen:
+            repeated += 1
+            continue
+        seen.add(key)
+        n_cells += 1
+        if first is None:
+            first = cell
+        if key not in done:
+            n_pending += 1
+    del seen
+    if first is not None:
+        target.validate(first)  # names and types, before any worker starts
+    groups = grouped(pending_cells(cells, done), target, batch_size)
+    tally = _Tally(db)
+    with _progress_bar(n_pending, progress) as bar:
+        tally.bar = bar
+        if client is not None:
+            info = ClusterInfo(client.scheduler.address, len(client.scheduler_info(n_workers=-1)["workers"]), 0.0,
+                               False)
+            _on_dask(client, info, target, groups, tally, window, use_batch, worker_retries)
+        elif scheduler is None and workers == 0:
+            info = None
+            _in_process(target, groups, tally, use_batch)
+        else:
+            with connect(workers, scheduler) as (dask_client, info):
+                _on_dask(dask_client, info, target, groups, tally, window, use_batch, worker_retries)
+    return SweepSummary(n_cells, n_cells - n_pending, tally.computed, tally.failed, tally.groups, tally.wall_s,
+                        info, str(db.path), tally.worker_s, repeated, tally.rerun, tally.worker_deaths)
 
 
 def _progress_bar(total: int, enabled: bool) -> tqdm:
     return tqdm(total=total, unit="run", desc="sweep", disable=not enabled, file=sys.stderr, dynamic_ncols=True)
 
 
-def _record(db: ResultStore, outcomes: list[CellOutcome], bar: tqdm, counts: list[float]) -> None:
-    db.write(outcomes)
-    failed = sum(1 for o in outcomes if not o.ok)
-    counts[0] += len(outcomes)
-    counts[1] += failed
-    counts[2] += 1
-    counts[3] += sum(o.elapsed_s for o in outcomes)
-    bar.update(len(outcomes))
-    if counts[1]:
-        bar.set_postfix(failed=counts[1], refresh=False)
+class _Tally:
+    """Stores outcomes as they arrive and counts them (and moves the progress bar)."""
+
+    def __init__(self, db: ResultStore) -> None:
+        self.db = db
+        self.bar: Any = None
+        self.computed = self.failed = self.groups = self.rerun = self.worker_deaths = 0
+        self.worker_s = 0.0
+        self._start = time.perf_counter()
+        self.wall_s = 0.0
+
+    def start(self) -> None:
+        """Start the wall clock (once the cluster is ready)."""
+        self._start = time.perf_counter()
+
+    def stop(self) -> None:
+        """Stop the wall clock (after the last result is stored)."""
+        self.wall_s = time.perf_counter() - self._start
+
+    def record(self, outcomes: list[CellOutcome]) -> None:
+        self.db.write(outcomes)
+        self.computed += len(outcomes)
+        self.failed += sum(1 for o in outcomes if not o.ok)
+        self.groups += 1
+        self.worker_s += sum(o.elapsed_s for o in outcomes)
+        self.bar.update(len(outcomes))
+        if self.failed:
+            self.bar.set_postfix(failed=self.failed, refresh=False)
 
 
 def _in_process(
-    target: SweepTarget, groups: Iterator[tuple[Hashable, list[Cell]]], db: ResultStore, n_pending: int,
-    progress: bool, use_batch: bool,
-) -> tuple[tuple[int, int, int, float], float]:
-    counts: list[float] = [0, 0, 0, 0.0]
-    start = time.perf_counter()
-    with _progress_bar(n_pending, progress) as bar:
-        for structure, cells in groups:
-            _record(db, target.run_group(structure, cells, use_batch), bar, counts)
-    return (int(counts[0]), int(counts[1]), int(counts[2]), counts[3]), time.perf_counter() - start
+    target: SweepTarget, groups: Iterator[tuple[Hashable, list[Cell]]], tally: _Tally, use_batch: bool,
+) -> None:
+    tally.start()
+    for structure, cells in groups:
+        tally.record(target.run_group(structure, cells, use_batch))
+    tally.stop()
 
 
 def _interleaved(groups: Iterator[tuple[Hashable, list[Cell]]]) -> Iterator[tuple[Hashable, list[Cell]]]:
@@ -230,49 +306,45 @@ def _interleaved(groups: Iterator[tuple[Hashable, list[Cell]]]) -> Iterator[tupl
 
 def _on_dask(
     client: Any, info: ClusterInfo, target: SweepTarget, groups: Iterator[tuple[Hashable, list[Cell]]],
-    db: ResultStore, n_pending: int, window: Optional[int], progress: bool, use_batch: bool,
-) -> tuple[tuple[int, int, int, float], float]:
-    from distributed import as_completed
-
+    tally: _Tally, window: Optional[int], use_batch: bool, worker_retries: int,
+) -> None:
     window = int(window) if window else 2 * max(1, info.workers)
-    counts: list[float] = [0, 0, 0, 0.0]
-    start = time.perf_counter()
-    shared_target = client.scatter(target, broadcast=True, hash=False)
-    in_flight: dict[Any, list[Cell]] = {}
+    tally.start()
+    pool = TaskPool(client, target, use_batch)
+    lost: list[Cell] = []  # cells of tasks lost with a worker: run again alone at the end
     # each structure (diagram) prefers one worker, so that it is built and compiled once
     # in the whole sweep, not once per worker; the structures are interleaved so that
     # every worker has work from the start (the scheduler may still move tasks)
-    addresses = sorted(client.scheduler_info().get("workers", {}))
+    addresses = worker_addresses(client)
     home: dict[Hashable, str] = {}
     order = _interleaved(groups)
 
-    def submit() -> Optional[Any]:
-        try:
-            structure, cells = next(order)
-        except StopIteration:
-            return None
-        extra: dict[str, Any] = {}
-        if addresses:
-            if structure not in home:
-                home[structure] = addresses[len(home) % len(addresses)]
-            extra = {"workers": [home[structure]], "allow_other_workers": True}
-        future = client.submit(run_group_task, shared_target, structure, cells, use_batch, pure=False, **extra)
-        in_flight[future] = cells
-        return future
-
-    with _progress_bar(n_pending, progress) as bar:
-        first = [f for f in (submit() for _ in range(window)) if f is not None]
-        queue = as_completed(first)
-        for future in queue:
-            cells = in_flight.pop(future)
+    def fill() -> None:
+        if len(addresses) < info.workers:  # a lost worker may have been restarted
+            addresses[:] = worker_addresses(client)
+        while len(pool) < window:
             try:
-                outcomes = future.result()
-            except Exception as exc:  # noqa: BLE001 - a lost worker or task: the cells are marked failed
-                message = f"{type(exc).__name__}: {exc}"
-                outcomes = [CellOutcome(cell_key(c), dict(c), None, message, 0.0, worker_name()) for c in cells]
-            future.release()
-            _record(db, outcomes, bar, counts)
-            following = submit()
-            if following is not None:
-                queue.add(following)
-    return (int(counts[0]), int(counts[1]), int(counts[2]), counts[3]), time.perf_counter() - start
+                structure, cells = next(order)
+            except StopIteration:
+                return
+            if addresses and structure not in home:
+                home[structure] = addresses[len(home) % len(addresses)]
+            pool.submit(structure, cells, home.get(structure))
+
+    fill()
+    while len(pool):
+        for task in pool.wait():
+            if task.error is None:
+                tally.record(task.outcomes or [])
+                continue
+            logger.info("a task of %d cell(s) was lost (%s); they run again alone", len(task.cells),
+                        loss_text(task.error))
+            lost.extend(task.cells)
+            addresses[:] = worker_addresses(client)
+            for structure in [s for s, a in home.items() if a not in addresses]:
+                del home[structure]
+        fill()
+    if lost:
+        tally.rerun = len(lost)
+        tally.worker_deaths = run_alone(client, target, lost, tally.record, use_batch, worker_retries)
+    tally.stop()

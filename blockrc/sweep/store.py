@@ -18,10 +18,18 @@ Tables
     ``elapsed_s`` (run time on the worker [s]), ``worker`` (``host:pid``),
     ``computed_at`` (Unix time [s]), ``computations`` (how many times the cell was
     computed: 1 unless it was recomputed after an error).
+
+One writer at a time
+--------------------
+A sweep writes its store inside :meth:`ResultStore.writing`, which holds an
+exclusive lock (:class:`~.lock.StoreLock`) on ``FILE.lock``: a second sweep on
+the same store is refused at once instead of redoing the first one's cells.
+Readers need no lock.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sqlite3
 import time
@@ -55,10 +63,6 @@ ON CONFLICT(key) DO UPDATE SET
     error = excluded.error, elapsed_s = excluded.elapsed_s, worker = excluded.worker,
     computed_at = excluded.computed_at, computations = results.computations + 1
 """
-
-
-class StoreError(BlockrcError, ValueError):
-    """The results store cannot be used (wrong file, another sweep's results, ...)."""
 
 
 @dataclass(frozen=True)
@@ -109,6 +113,10 @@ class StoredRow:
     computations: int
 
 
+class StoreError(BlockrcError, ValueError):
+    """The results store cannot be used (wrong file, another sweep's results, in use, ...)."""
+
+
 class ResultStore:
     """A sweep's results in a SQLite file (see the module docstring).
 
@@ -130,15 +138,18 @@ class ResultStore:
         self.path = Path(path)
         if self.path.exists() and not self.path.is_file():
             raise StoreError("the results store must be a file", found=str(self.path))
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        _check_writable(self.path)
         try:
             self._db = sqlite3.connect(str(self.path), timeout=30.0)
             mode = self._db.execute("PRAGMA journal_mode=WAL").fetchone()[0]
             self._db.execute("PRAGMA synchronous=NORMAL")
             self._db.executescript(_SCHEMA)
         except sqlite3.DatabaseError as exc:
-            raise StoreError("the file is not a blockrc results store (SQLite)", found=str(self.path),
-                             hint="give a new file name with --store") from exc
+            if _not_a_database(exc):
+                raise StoreError("the file is not a blockrc results store (SQLite)", found=str(self.path),
+                                 hint="give a new file name with --store") from exc
+            raise StoreError("the results store cannot be written", found=str(self.path),
+                             reason=f"SQLite: {exc}", hint="give a --store in a writable folder") from exc
         if str(mode).lower() != "wal":
             raise StoreError("the results store could not switch to WAL mode", found=f"journal_mode={mode}")
 
@@ -152,6 +163,20 @@ class ResultStore:
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
+
+    @contextlib.contextmanager
+    def writing(self) -> Iterator["ResultStore"]:
+        """Hold the store's writer lock (:class:`~.lock.StoreLock`) for the ``with`` block.
+
+        Raises
+        ------
+        StoreError
+            Another sweep holds the lock.
+        """
+        from .lock import StoreLock
+
+        with StoreLock(self.path):
+            yield self
 
     # ------------------------------------------------------------ target
     def get_target(self) -> Optional[dict[str, Any]]:
@@ -211,3 +236,21 @@ def _row(row: tuple[Any, ...]) -> StoredRow:
     key, params, status, metrics, error, elapsed, worker, computed_at, computations = row
     return StoredRow(key, json.loads(params), status, None if metrics is None else json.loads(metrics),
                      error, elapsed, worker, float(computed_at), int(computations))
+
+
+def _check_writable(path: Path) -> None:
+    """Create the folder and open the file for appending, to report the system's reason if that fails."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "ab"):
+            pass
+    except OSError as exc:
+        raise StoreError("the results store cannot be written", found=str(path),
+                         reason=exc.strerror or str(exc), hint="give a --store in a writable folder") from exc
+
+
+def _not_a_database(exc: sqlite3.DatabaseError) -> bool:
+    name = getattr(exc, "sqlite_errorname", None)
+    if name is not None:
+        return name == "SQLITE_NOTADB"
+    return "not a database" in str(exc)

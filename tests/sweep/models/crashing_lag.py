@@ -1,0 +1,24 @@
+"""A sweep model whose build() kills its own process for some cells.
+
+``build(variant=N)`` is the cheap first-order lag of ``cheap_lag.py`` with the time
+constant ``0.2 + 0.01 N`` s. For a variant listed in ``crash_variants`` (a
+comma-separated build option, e.g. ``"7,23"``) it calls ``os._exit(3)``: the
+process running it dies at once, without an exception or clean-up, as it would on
+a segfault in a native library.
+"""
+
+import os
+
+from blockrc import Diagram
+
+from cheap_lag import build as build_lag
+
+STOP_TIME = 1.0
+SIGNALS = ["y"]
+
+
+def build(variant: int = 0, crash_variants: str = "") -> Diagram:
+    crashing = {int(v) for v in crash_variants.split(",") if v.strip()}
+    if variant in crashing:
+        os._exit(3)
+    return build_lag(tau_s=0.2 + 0.01 * variant)
