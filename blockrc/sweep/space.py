@@ -8,6 +8,7 @@ same cells in the same order.
 from __future__ import annotations
 
 import itertools
+import json
 from dataclasses import dataclass, field
 from typing import Any, Iterator, Mapping, Sequence, Union
 
@@ -33,7 +34,7 @@ class UniformRange:
 Values = Union[Sequence[Any], UniformRange]
 
 
-def _checked_values(name: str, values: Values) -> tuple[Any, ...]:
+def _checked_values(name: str, values: Values, distinct: bool = False) -> tuple[Any, ...]:
     if isinstance(values, UniformRange):
         raise ParameterError(
             "a grid needs a list of values, not a range", parameter=name,
@@ -42,6 +43,8 @@ def _checked_values(name: str, values: Values) -> tuple[Any, ...]:
     if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
         values = [values]
     out = tuple(normalise_value(name, v) for v in values)
+    if distinct:  # as in the cell key: 1 and 1.0 differ, 1 and 1 do not
+        out = tuple({json.dumps(v): v for v in out}.values())
     if not out:
         raise ParameterError("a sweep parameter needs at least one value", parameter=name)
     return out
@@ -56,7 +59,7 @@ class ParameterGrid:
     axes : mapping of str to sequence
         ``name -> values``. The first name varies slowest, so put the parameters
         that change the diagram's structure first: cells that share a diagram
-        then come out next to each other.
+        then come out next to each other. A value listed twice is kept once.
     fixed : mapping of str to value, optional
         Parameters with one value, added to every cell.
 
@@ -67,13 +70,15 @@ class ParameterGrid:
     6
     >>> next(iter(grid))
     {'T': 0.2, 'seed': 0}
+    >>> len(ParameterGrid({"k": [1, 2, 1]}))
+    2
     """
 
     axes: Mapping[str, Sequence[Any]]
     fixed: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        checked = {str(name): _checked_values(str(name), values) for name, values in self.axes.items()}
+        checked = {str(name): _checked_values(str(name), values, distinct=True) for name, values in self.axes.items()}
         overlap = set(checked) & set(self.fixed)
         if overlap:
             raise ParameterError("a parameter is both swept and fixed", parameter=sorted(overlap)[0])
@@ -100,7 +105,8 @@ class ParameterGrid:
 class ParameterSample:
     """``size`` random cells: each parameter drawn from its list or range.
 
-    A list is sampled uniformly with replacement, a :class:`UniformRange`
+    A list is sampled uniformly with replacement (a value listed twice is drawn
+    twice as often; a cell drawn twice runs once in a sweep), a :class:`UniformRange`
     uniformly in ``[low, high]``. Cell ``i`` is drawn from
     ``numpy.random.default_rng([seed, i])``, so any cell can be regenerated on
     its own and the sample does not change when ``size`` grows.

@@ -68,3 +68,23 @@ def test_run_group_task_is_a_plain_function(cheap_model):
     target = ModelFileTarget(cheap_model)
     (outcome,) = run_group_task(target, (("tau_s", 0.5),), [{"tau_s": 0.5, "gain.K": 2.0}])
     assert outcome.ok and outcome.metrics["final:y"] == pytest.approx(2 * (1 - np.exp(-2.0)), rel=1e-6)
+
+
+def test_a_cell_listed_twice_runs_once_and_is_counted_once(tmp_path, cheap_model):
+    target = ModelFileTarget(cheap_model)
+    cells = [{"tau_s": 0.5, "gain.K": 1.0}, {"tau_s": 0.5, "gain.K": 2.0}, {"gain.K": 1.0, "tau_s": 0.5}]
+    summary = run_sweep(target, cells, tmp_path / "s.sqlite", workers=0, progress=False)
+    assert (summary.cells, summary.repeated, summary.computed, summary.done) == (2, 1, 2, 2)
+    assert "repeated" in summary.format()
+    check_store(tmp_path / "s.sqlite", 2)  # computations == 1 for each
+
+
+def test_a_sample_that_draws_a_cell_twice_runs_it_once(tmp_path, cheap_model):
+    from blockrc.sweep import ParameterSample
+
+    sample = ParameterSample({"gain.K": [1.0, 2.0]}, size=12, seed=3, fixed={"tau_s": 0.5})
+    distinct = {tuple(sorted(c.items())) for c in sample}
+    assert len(distinct) == 2
+    summary = run_sweep(ModelFileTarget(cheap_model), sample, tmp_path / "s.sqlite", workers=0, progress=False)
+    assert (summary.cells, summary.repeated, summary.computed) == (2, 10, 2)
+    check_store(tmp_path / "s.sqlite", 2)

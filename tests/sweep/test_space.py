@@ -51,3 +51,9 @@ def test_parse_axis():
             parse_axis(bad)
     with pytest.raises(ParameterError, match="low <= high"):
         parse_axis("k=2:1")
+
+
+def test_a_value_repeated_in_a_grid_axis_is_kept_once():
+    grid = ParameterGrid({"k": [1, 2, 1, 1.0], "s": ["a", "a"]})
+    assert len(grid) == len(list(grid)) == 3  # 1 and 1.0 are different cells (as in their keys)
+    assert [c["k"] for c in grid] == [1, 2, 1.0]

@@ -8,7 +8,7 @@ import pytest
 from blockrc.sweep import ModelFileTarget, ParameterGrid, ResultStore, run_sweep
 from blockrc.sweep.lost_cells import DEFAULT_WORKER_RETRIES
 
-CRASHING_MODEL = Path(__file__).resolve().parent / "models" / "crashing_lag.py"
+CRASHING_MODEL = Path(__file__).resolve().parent / "models" / "faulty_lag.py"
 CRASHING = {7, 23}
 N_CELLS = 40
 
