@@ -14,9 +14,12 @@ Each command is a module ``blockrc.cli.<name>`` that defines
 
 A new command is one such module plus one line in :data:`COMMANDS`.
 
-Exit codes: 0 success; 2 a usage error or any
+Exit codes: 0 success; 2 a usage error, any
 :class:`~blockrc.errors.BlockrcError` (printed as ``error: <message>`` with its
-context, without traceback unless ``--debug``); 130 interrupted.
+context), any ``OSError`` (one line: the reason and the file) or a
+``sys.exit()`` called by model code while a command runs; 130 interrupted
+(Ctrl-C: one line ``interrupted``, with what was kept). No traceback is printed
+unless ``--debug`` is given. See ``docs/guarantees.md`` (G3).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from typing import Optional, Sequence
 
 from .. import __version__
 from ..errors import BlockrcError
+from .errors import os_error_text
 
 #: Command name -> module implementing it.
 COMMANDS: dict[str, str] = {
@@ -94,13 +98,26 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     try:
         return int(module.run(args, list(extra)))
     except BlockrcError as exc:
+        return _fail(args, f"error: {exc}")
+    except OSError as exc:
+        return _fail(args, f"error: {os_error_text(exc)}")
+    except SystemExit as exc:  # model code called sys.exit(): never a success
+        return _fail(args, f"error: the model's code called sys.exit({exc.code!r}) while `blockrc {args.command}` ran"
+                     "\n  hint: a model file returns its diagram from build(); it must not exit")
+    except KeyboardInterrupt as exc:
         if args.debug:
             traceback.print_exc()
-        print(f"error: {exc}", file=sys.stderr)
-        return EXIT_ERROR
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        note = getattr(exc, "note", None)
+        print("interrupted" + (f": {note}" if note else ""), file=sys.stderr)
         return EXIT_INTERRUPTED
+
+
+def _fail(args: argparse.Namespace, text: str) -> int:
+    """Print ``text`` (and the traceback with ``--debug``) on stderr; the error exit code."""
+    if args.debug:
+        traceback.print_exc()
+    print(text, file=sys.stderr)
+    return EXIT_ERROR
 
 
 if __name__ == "__main__":  # pragma: no cover - python -m blockrc.cli.main

@@ -94,7 +94,8 @@ class ModelFile:
         Raises
         ------
         ModelFileError
-            ``build`` raised a non-blockrc exception or returned something else.
+            ``build`` raised a non-blockrc exception, called ``sys.exit()`` or
+            returned something else.
         BlockrcError
             Raised by the diagram itself (unconnected input, algebraic loop, ...);
             the model file is added to its context.
@@ -106,6 +107,11 @@ class ModelFile:
         except BlockrcError as exc:
             exc.context.setdefault("model", str(self.path))
             raise
+        except SystemExit as exc:  # a model that exits must not look like a success
+            raise ModelFileError(
+                f"build() of the model file called sys.exit({exc.code!r})", model=str(self.path),
+                hint="build() must return the Diagram (DiagramBuilder(...).build()), not exit",
+            ) from exc
         except Exception as exc:  # noqa: BLE001 - user code; reported with its file
             raise ModelFileError(
                 "build() of the model file raised an exception",
@@ -163,6 +169,12 @@ def load_model(path: Path | str) -> ModelFile:
         sys.modules.pop(module_name, None)
         exc.context.setdefault("model", str(path))
         raise
+    except SystemExit as exc:  # e.g. a script's `sys.exit(main())` run on import
+        sys.modules.pop(module_name, None)
+        raise ModelFileError(
+            f"the model file called sys.exit({exc.code!r}) while loading", model=str(path),
+            hint="a model file defines build(); guard script code with `if __name__ == \"__main__\":`",
+        ) from exc
     except Exception as exc:  # noqa: BLE001 - user code; reported with its file
         sys.modules.pop(module_name, None)
         raise ModelFileError(

@@ -5,6 +5,10 @@ Writes ``results.csv`` (time, the exported outputs, then every block output
 ``results/<model stem>/``), and prints a summary: blocks, sample times, engine,
 wall time and the final values of the selected signals (``--signals``, else the
 model's ``SIGNALS``, else its exported outputs, else the first block outputs).
+
+The output folder is created before the run, so a bad ``--out`` is reported at
+once. A run interrupted with Ctrl-C writes the results it kept (the interrupt's
+``partial_result``) to ``results.partial.csv`` in the same folder.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from ..errors import DiagramError
 from ..framework.diagram import Diagram
 from ..framework.flat import FlatSystem
 from ..simulation import SimulationOptions, SimulationResult, Simulator
-from .errors import CommandLineError
+from .errors import CommandInterrupted, CommandLineError, os_error_reason, os_error_text
 from .model_file import ModelFile, load_model, parse_model_options
 
 HELP = "simulate a model file; print a summary, write results.csv and plot.png"
@@ -37,6 +41,8 @@ DEFAULT_STOP_TIME = 10.0
 MAX_DEFAULT_SIGNALS = 8
 #: Number of steps of the progress bar.
 PROGRESS_STEPS = 100
+#: File name of the results kept by an interrupted run.
+PARTIAL_CSV = "results.partial.csv"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -95,13 +101,17 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     options = SimulationOptions(path=args.path, rtol=args.rtol, atol=args.atol)
     show_progress = args.progress if args.progress is not None else sys.stderr.isatty()
 
+    out = _output_folder(args.out if args.out is not None else Path("results") / model.stem)
+
     started = time.perf_counter()
     simulator = Simulator(diagram, options=options)
     set_up = time.perf_counter() - started
-    result = advance(simulator, stop_time, show_progress)
+    try:
+        result = advance(simulator, stop_time, show_progress)
+    except KeyboardInterrupt as exc:
+        raise interrupted(exc, out, diagram.flat, stop_time) from None
     wall = time.perf_counter() - started
 
-    out = args.out if args.out is not None else Path("results") / model.stem
     csv_path = result.to_csv(out / "results.csv", _csv_columns(diagram.flat))
     plot_path = out / "plot.png"
     result.plot(list(signals), path=plot_path)
@@ -154,7 +164,53 @@ def summary(run: Run) -> str:
     return "\n".join(lines)
 
 
+def interrupted(exc: KeyboardInterrupt, out: Path, flat: FlatSystem, stop_time: float) -> CommandInterrupted:
+    """Write the results an interrupt kept (``exc.partial_result``) to ``out``; the note to show.
+
+    Parameters
+    ----------
+    exc : KeyboardInterrupt
+        The interrupt; the simulator attaches the results computed so far as
+        ``partial_result`` (a :class:`~blockrc.simulation.SimulationResult`).
+    out : Path
+        The output folder (it exists).
+    flat : FlatSystem
+        The simulated diagram's flat view (for the CSV columns).
+    stop_time : float
+        The stop time asked for [s].
+
+    Returns
+    -------
+    CommandInterrupted
+        Raise it: ``main`` prints ``interrupted: <note>`` and exits with 130.
+    """
+    partial = getattr(exc, "partial_result", None)
+    if partial is None or not len(partial.time):
+        return CommandInterrupted("no results were kept")
+    try:
+        path = partial.to_csv(out / PARTIAL_CSV, _csv_columns(flat))
+    except OSError as error:
+        return CommandInterrupted(f"the results up to t = {partial.time[-1]:g} s could not be written "
+                                  f"({os_error_text(error)})")
+    return CommandInterrupted(f"wrote the results up to t = {partial.time[-1]:g} s (of {stop_time:g} s) to {path}")
+
+
 # ---------------------------------------------------------------- helpers
+def _output_folder(out: Path) -> Path:
+    """Create the output folder (with its parents), or raise a CommandLineError naming --out."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".blockrc-write-test"
+        probe.touch()
+        probe.unlink()
+    except OSError as exc:
+        raise CommandLineError(
+            "cannot write to the output folder", option="--out", found=str(out),
+            reason=os_error_reason(exc), hint="give --out a folder you can write to",
+        ) from exc
+    return out
+
+
 def _comma_list(text: str) -> list[str]:
     return [s.strip() for s in text.split(",") if s.strip()]
 
@@ -196,7 +252,12 @@ def _plural(n: int, noun: str) -> str:
 
 
 def _count_subsystems(diagram: Diagram) -> int:
-    return sum(1 + _count_subsystems(b) for b in diagram.blocks if isinstance(b, Diagram))
+    count, pending = 0, [diagram]
+    while pending:  # a worklist: subsystems may nest deeper than Python's stack
+        inner = [b for b in pending.pop().blocks if isinstance(b, Diagram)]
+        count += len(inner)
+        pending += inner
+    return count
 
 
 def _timing_summary(flat: FlatSystem) -> str:

@@ -19,7 +19,7 @@ from ..sweep import (
 )
 from ..sweep.runner import DEFAULT_BATCH_SIZE
 from ..sweep.space import UniformRange, parse_axis
-from .errors import CommandLineError
+from .errors import CommandInterrupted, CommandLineError, os_error_reason
 from .model_file import load_model, parse_model_options
 
 HELP = "run a parameter sweep (the paper's Fig. 9, or a model file) on Dask, resumable"
@@ -89,16 +89,29 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
     if args.workers < 0:
         raise CommandLineError("--workers must be 0 or more", option="--workers", found=args.workers)
-    summary = run_sweep(
-        target, cells, store, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
-        batch_size=args.batch_size, progress=progress,
-    )
+    try:
+        summary = run_sweep(
+            target, cells, store, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+            batch_size=args.batch_size, progress=progress,
+        )
+    except KeyboardInterrupt:
+        raise CommandInterrupted(f"the cells finished so far are in {store}; "
+                                 "run the same command with --resume to continue") from None
     print(summary.format())
     over = _aggregate_over(args)
     if args.export:
         with ResultStore(store) as db:
             for path in args.export:
-                written = export_table(db, path, over=over)
+                try:
+                    written = export_table(db, path, over=over)
+                except OSError as exc:
+                    raise CommandLineError(
+                        "cannot write the exported table", option="--export", found=str(path),
+                        reason=os_error_reason(exc),
+                        hint=f"the sweep's {summary.done} results are safe in the store {store}; "
+                        "run the same command with --resume and another --export FILE to write the table "
+                        "(finished cells are not run again)",
+                    ) from exc
                 print(f"{'wrote':<14}{written}" + (f" (max over {', '.join(over)})" if over else ""))
     return 0 if summary.failed == 0 else 1
 

@@ -113,7 +113,7 @@ class SweepTarget(ABC):
         start = time.perf_counter()
         try:
             prepared = cached_diagram(self.token, structure, lambda: self.prepare(structure))
-        except Exception as exc:  # noqa: BLE001 - the whole group fails with the build error
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - the whole group fails with the build error
             message = _error_text(exc)
             share = (time.perf_counter() - start) / max(1, len(cells))
             return [CellOutcome(cell_key(c), dict(c), None, message, share, worker_name()) for c in cells]
@@ -122,7 +122,7 @@ class SweepTarget(ABC):
                 contexts = [self.context_for(prepared, c) for c in cells]
                 results = simulate_contexts(prepared.diagram, self.stop_time(prepared), contexts, self.options)
                 metrics = [self.measure(prepared, c, r) for c, r in zip(cells, results)]
-            except Exception:  # noqa: BLE001 - retried cell by cell below, which reports the error
+            except (Exception, SystemExit):  # noqa: BLE001 - retried cell by cell below, which reports the error
                 pass
             else:
                 share = (time.perf_counter() - start) / len(cells)
@@ -135,7 +135,7 @@ class SweepTarget(ABC):
             context = self.context_for(prepared, cell)
             (result,) = simulate_contexts(prepared.diagram, self.stop_time(prepared), [context], self.options)
             metrics = self.measure(prepared, cell, result)
-        except Exception as exc:  # noqa: BLE001 - stored with the cell, the sweep goes on
+        except (Exception, SystemExit) as exc:  # noqa: BLE001 - stored with the cell, the sweep goes on
             return CellOutcome(cell_key(cell), dict(cell), None, _error_text(exc),
                                time.perf_counter() - start, worker_name())
         return CellOutcome(cell_key(cell), dict(cell), metrics, None, time.perf_counter() - start, worker_name())
