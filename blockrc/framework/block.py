@@ -26,7 +26,7 @@ from typing import Any, Callable, NamedTuple, Optional, Sequence, Union
 
 import numpy as np
 
-from ..errors import BlockDefinitionError, DiagramError, ParameterError, UnknownPortError
+from ..errors import BlockDefinitionError, DiagramError, ParameterError, SampleTimeError, UnknownPortError
 from .ports import DelayedInput, InputPort, OutputPort, PortRef, SameAs
 from .sample_time import Constant, Continuous, Inherited, Periodic, SampleTime, TimeLike
 
@@ -217,7 +217,10 @@ class LeafBlock(Block):
         """
         if self._xc0.size:
             raise BlockDefinitionError("a block is either continuous or periodic", block=self.name)
-        self._sample_time = Periodic(period_s, offset_s)
+        try:
+            self._sample_time = Periodic(period_s, offset_s)
+        except SampleTimeError as exc:  # name the block first: the period alone does not say whose it is
+            raise SampleTimeError(exc.message, block=self.name, **exc.context) from None
         self._update = update
 
     def declare_sample_time(self, sample_time: SampleTime) -> None:

@@ -75,3 +75,47 @@ def test_error_message_reads_well(fmus):
     for part in ("the FMU returned fmi2Error from fmi2DoStep", "block: faulty/plant", "fmu: lag_fmi2.fmu", "status: fmi2Error (3)",
                  "time: 0.19", "step: doStep from 0.19 s to 0.2 s", "instance was freed"):
         assert part in text, text
+
+
+# ------------------------------------------------------------ the culprit is named
+@pytest.mark.parametrize("version, kind", [(2, "me"), (2, "cs"), (3, "me"), (3, "cs")])
+def test_failed_instantiation_keeps_the_fmus_own_log(fmus, version, kind):
+    name = "lag_fmi2_wrong_guid" if version == 2 else "lag_fmi3_wrong_token"
+    with pytest.raises(FmuError, match="could not be instantiated") as info:
+        run(fmus[name], kind, {})
+    ctx = info.value.context
+    wrong = "wrong GUID" if version == 2 else "wrong instantiation token"
+    assert wrong in ctx["log"] and "5eff}" in ctx["log"] and "[Error]" in ctx["log"]
+    assert ctx["fmu"] == f"{name}.fmu" and ctx["function"].startswith(f"fmi{version}Instantiate")
+    assert f"log: [Error] {wrong}" in str(info.value)
+    gc.collect()
+    assert live_instances() == 0
+
+
+# ------------------------------------------------------------ values that are not numbers
+@pytest.mark.parametrize(
+    "options, parameter",
+    [
+        ({"start_values": {"x": "abc"}}, "x"),
+        ({"start_values": {"x[1]": "abc"}}, "x[1]"),
+        ({"start_values": {"x": [1.0, None]}}, "x"),
+        ({"start_values": {"u": {"a": 1}}}, "u"),
+        ({"parameters": {"T": "abc"}}, "T"),
+        ({"parameters": {"T[2]": "abc"}}, "T[2]"),
+        ({"parameters": {"k": float("nan")}}, "k"),
+        ({"parameters": {"fail_status": "three"}}, "fail_status"),
+        ({"start_values": [("x", 1.0)]}, "start_values"),
+        ({"parameters": "T=1"}, "parameters"),
+    ],
+)
+@pytest.mark.parametrize("kind", ["me", "cs"])
+def test_a_value_that_is_not_a_number_is_a_parameter_error(fmus, kind, options, parameter):
+    from blockrc.errors import ParameterError
+
+    extra = {"communication_period_s": H} if kind == "cs" else {}
+    with pytest.raises(ParameterError) as info:
+        fmu_block("arm", fmus["lag_fmi2"], kind, **options, **extra)
+    ctx = info.value.context
+    assert (ctx["block"], ctx["fmu"], ctx["parameter"]) == ("arm", "lag_fmi2.fmu", parameter)
+    assert str(info.value).startswith(("an FMU parameter or start value must be", "parameters must map",
+                                       "start_values must map"))

@@ -181,3 +181,73 @@ def test_bad_names():
         Constant("a/b", 1.0)
     with pytest.raises(DiagramError, match="invalid diagram name"):
         DiagramBuilder("1x")
+
+
+# ------------------------------------------------------------ deep nesting
+def nested(depth):
+    """A gain inside ``depth`` levels of subsystems, fed by a constant; exported output y = 3."""
+    b = DiagramBuilder("level0")
+    g = b.add(Gain("g", 3.0))
+    b.export_input(g.input("u"), "u")
+    b.export_output(g.output("y"), "y")
+    inner = b.build()
+    for level in range(1, depth):
+        b = DiagramBuilder(f"level{level}")
+        s = b.add(inner)
+        b.export_input(s.input("u"), "u")
+        b.export_output(s.output("y"), "y")
+        inner = b.build()
+    b = DiagramBuilder("top")
+    c = b.add(Constant("c", 1.0))
+    s = b.add(inner)
+    b.connect(c.output("y"), s.input("u"))
+    b.export_output(s.output("y"), "y")
+    return b.build()
+
+
+@pytest.mark.timeout(120)
+def test_subsystems_nested_deeper_than_the_recursion_limit_build_and_run():
+    import sys
+
+    from blockrc import simulate
+
+    depth = 2000
+    assert depth > sys.getrecursionlimit()
+    d = nested(depth)
+    flat = d.flat
+    assert [leaf.path.count("/") for leaf in flat.leaves] == [1, depth + 1]
+    assert flat.leaves[1].path == "top/" + "/".join(f"level{k}" for k in reversed(range(depth))) + "/g"
+    result = simulate(d, 0.1)
+    assert result["y"][-1] == pytest.approx(3.0)
+
+
+def test_leaf_order_follows_the_order_blocks_were_added():
+    b = DiagramBuilder("inner")
+    g = b.add(Gain("a", 1.0))
+    b.export_input(g.input("u"), "u")
+    b.export_output(g.output("y"), "y")
+    inner = b.build()
+    b = DiagramBuilder("top")
+    first = b.add(Constant("first", 1.0))
+    sub = b.add(inner)
+    last = b.add(Gain("last", 2.0))
+    b.connect(first.output("y"), sub.input("u"))
+    b.connect(sub.output("y"), last.input("u"))
+    b.export_output(last.output("y"), "y")
+    assert [leaf.path for leaf in b.build().flat.leaves] == ["top/first", "top/inner/a", "top/last"]
+
+
+# ------------------------------------------------------------ unknown signals
+@pytest.mark.parametrize("name, block", [("nope", None), ("", None), ("nope.y", None), ("top/c.z", "top/c"),
+                                         ("c.z", "top/c")])
+def test_an_unknown_signal_names_the_name_asked_for(name, block):
+    from blockrc import simulate
+
+    d = nested(2)
+    for lookup in (d.flat.signal, simulate(d, 0.1).__getitem__):
+        with pytest.raises(DiagramError, match="unknown signal") as info:
+            lookup(name)
+        ctx = info.value.context
+        assert ctx["signal"] == repr(name) and ctx.get("block") == block
+        assert ctx["outputs"] == "y" and "top/c.y" in ctx["block_outputs"]
+        assert "block: \n" not in str(info.value) + "\n"

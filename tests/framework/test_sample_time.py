@@ -74,3 +74,28 @@ def test_next_hit_with_offsets():
     assert times1 == [0.05, 0.3, 0.55, 0.8]
     times0 = [t for t, f in hits if 0 in f]
     assert times0 == [k / 10 for k in range(11)]
+
+
+PERIODIC_BLOCKS = {  # constructor of a periodic block, given its period and offset
+    "ZeroOrderHold": lambda b, p, o: b.ZeroOrderHold("hold", p, o),
+    "UnitDelay": lambda b, p, o: b.UnitDelay("hold", p, o),
+    "Delay": lambda b, p, o: b.Delay("hold", 3, p, o),
+    "FIR": lambda b, p, o: b.FIR("hold", [0.5, 0.5], p, o),
+    "Enable": lambda b, p, o: b.Enable("hold", p, 0.0, o),
+    "InternalModel": lambda b, p, o: b.InternalModel("hold", 4, p, o),
+    "SequenceSource": lambda b, p, o: b.SequenceSource("hold", [1.0, 2.0], p, o),
+    "DiscreteStateSpace": lambda b, p, o: b.DiscreteStateSpace("hold", 0.5, 1.0, 1.0, 0.0, period_s=p, offset_s=o),
+    "PythonFunction": lambda b, p, o: b.PythonFunction("hold", lambda t, u: u, period_s=p, offset_s=o),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(PERIODIC_BLOCKS))
+@pytest.mark.parametrize("period, offset", [(0.0, 0), (0.1, 0.5), ("soon", 0), (float("inf"), 0)])
+def test_a_bad_sample_time_names_its_block(kind, period, offset):
+    import blockrc.blocks as blocks
+
+    with pytest.raises(SampleTimeError) as info:
+        PERIODIC_BLOCKS[kind](blocks, period, offset)
+    assert info.value.context["block"] == "hold"
+    assert list(info.value.context)[0] == "block"  # named first
+    assert str(info.value).splitlines()[1] == "  block: hold"

@@ -13,6 +13,7 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
+from ...errors import ParameterError
 from ...framework.block import LeafBlock
 from .archive import FmuArchive, open_fmu
 from .errors import FmuError
@@ -104,25 +105,25 @@ class FmuBlockBase(LeafBlock):
                 raise FmuError("a parameter has no start value", block=name, fmu=label, parameter=g.name)
         by_var = {v.name: g for g in groups for v in g.variables}
         other = {g.name: g for g in groups if not g.is_real}
-        for key, value in (parameters or {}).items():
+        for key, value in _mapping(parameters, "parameters", name, label).items():
             if self._set_default(defaults, by_var, key, value):
                 continue
             if key in other or key in by_var:
                 g = other.get(key) or by_var[key]
                 single = g if key in other else VariableGroup(key, (self._variables[key],), 1)
-                self._fixed_settings.append((single, [value] if g.type_name == "String" else self._values(key, value, single.width)))
+                self._fixed_settings.append((single, self._setting(key, value, single)))
                 continue
             raise FmuError(
                 "no such parameter in the FMU", block=name, fmu=label, parameter=key,
                 expected=f"one of {sorted(defaults) + sorted(other)}",
             )
-        for key, value in (start_values or {}).items():
+        for key, value in _mapping(start_values, "start_values", name, label).items():
             if self._set_default(defaults, by_var, key, value):
                 continue
             g = self._group_of(key)
             if any(v.variability == "constant" for v in g.variables):
                 raise FmuError("a constant variable has no settable start value", block=name, fmu=label, parameter=key)
-            self._start_settings.append((g, [value] if g.type_name == "String" else self._values(key, value, g.width)))
+            self._start_settings.append((g, self._setting(key, value, g)))
         for g in self.parameter_groups:
             value = defaults[g.name]
             self.declare_parameter(g.name, value if g.width > 1 or len(g.variables) > 1 else value[0])
@@ -140,7 +141,7 @@ class FmuBlockBase(LeafBlock):
         if g.width != len(g.variables):
             raise FmuError("set an array parameter by its name", block=self.name, fmu=self.archive.label, parameter=key)
         defaults[g.name] = defaults[g.name].copy()
-        defaults[g.name][g.variable_names.index(key)] = float(value)
+        defaults[g.name][g.variable_names.index(key)] = self._values(key, value, 1)[0]
         return True
 
     def _group_of(self, key: str) -> VariableGroup:
@@ -160,8 +161,26 @@ class FmuBlockBase(LeafBlock):
             hint="start_values takes variable names from modelDescription.xml or port/parameter names",
         )
 
+    def _setting(self, key: str, value: Any, group: VariableGroup) -> Any:
+        """The value(s) to set for ``group``: a list of one str for a String variable, else numbers."""
+        if group.type_name != "String":
+            return self._values(key, value, group.width)
+        if not isinstance(value, str):
+            raise ParameterError("a String variable of the FMU needs a str", block=self.name,
+                                 fmu=self.archive.label, parameter=key, found=repr(value)[:80])
+        return [value]
+
     def _values(self, key: str, value: Any, width: int) -> np.ndarray:
-        arr = np.asarray(value, dtype=float).reshape(-1)
+        try:
+            arr = np.asarray(value, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise ParameterError(
+                "an FMU parameter or start value must be numeric", block=self.name, fmu=self.archive.label,
+                parameter=key, expected=f"{width} finite number(s)", found=repr(value)[:80],
+            ) from exc
+        if not np.all(np.isfinite(arr)):
+            raise ParameterError("an FMU parameter or start value must be finite", block=self.name,
+                                 fmu=self.archive.label, parameter=key, found=arr.tolist()[:8])
         if arr.size == 1 and width > 1:
             arr = np.full(width, arr[0])
         if arr.size != width:
@@ -201,6 +220,16 @@ class FmuBlockBase(LeafBlock):
     def port_variables(self) -> dict[str, list[str]]:
         """Port and parameter names with the model variables behind them."""
         return {g.name: g.variable_names for g in self.input_groups + self.output_groups + self.parameter_groups}
+
+
+def _mapping(value: Any, what: str, block: str, fmu: str) -> Mapping[str, Any]:
+    """``value`` (``None`` for none) as a mapping of variable names, or a ParameterError."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+        raise ParameterError(f"{what} must map variable names to values", block=block, fmu=fmu, parameter=what,
+                             expected="a dict such as {'x0': 1.0}", found=repr(value)[:80])
+    return value
 
 
 def feedthrough_ports(md: Any, output: VariableGroup, inputs: Sequence[VariableGroup]) -> tuple[str, ...]:

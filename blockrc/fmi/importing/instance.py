@@ -145,7 +145,7 @@ class FmuInstance:
             raise FmuError(
                 "the FMU could not be instantiated", block=block, fmu=archive.label,
                 function=f"fmi{self.major}Instantiate" + ("" if self.major == 2 else ("ModelExchange" if kind == "me" else "CoSimulation")),
-                found=str(exc)[:300],
+                found=str(exc)[:300], log=self.last_messages(),  # the FMU's own reason ("wrong GUID ...")
             ) from exc
         self._h.instantiated = True
 
