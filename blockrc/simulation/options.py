@@ -1,11 +1,20 @@
-"""Simulation options."""
+"""Simulation options, each field checked for type and range when the options are made."""
 
 from __future__ import annotations
 
+import math
+import numbers
 from dataclasses import dataclass, replace
-from typing import Optional
+from typing import Any, Optional
 
 from ..errors import ParameterError
+
+#: Paths a diagram can be simulated on.
+PATHS = ("auto", "compiled", "interpreted")
+#: Methods of the compiled path (CVODES; ``rk4`` compiles the whole run), any case.
+COMPILED_METHODS = ("bdf", "adams", "rk4")
+#: Methods of ``scipy.integrate.solve_ivp`` (the interpreted path), spelled as scipy spells them.
+INTERPRETED_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
 @dataclass(frozen=True)
@@ -26,7 +35,10 @@ class SimulationOptions:
         (CVODES, variable step to ``rtol``/``atol``), or ``"rk4"``: classical
         Runge-Kutta with a fixed step of at most ``step_s``, and the whole run
         compiled into one function (see :mod:`blockrc.simulation.unrolled`);
-        for the interpreted path any ``solve_ivp`` method (default ``"DOP853"``).
+        for the interpreted path a ``solve_ivp`` method (:data:`INTERPRETED_METHODS`,
+        default ``"DOP853"``, or a subclass of ``scipy.integrate.OdeSolver``).
+        An unknown name is refused here; with ``path="interpreted"`` only the
+        ``solve_ivp`` names (and ``"rk4"``) are accepted.
     step_s : float, optional
         Largest step of ``method="rk4"`` [s] (required with it). The steps land on
         every sample instant and recorded node; accuracy is the user's choice here,
@@ -42,6 +54,13 @@ class SimulationOptions:
         Maximum number of integrator steps per interval.
     jit : bool
         Generate C for the fused functions and compile it with gcc (compiled path).
+
+    Raises
+    ------
+    ParameterError
+        A field has the wrong type or is out of range (naming the field):
+        tolerances and steps must be finite and positive, ``nodes`` an integer
+        >= 2, ``max_steps`` an integer >= 1, ``jit`` a bool.
     """
 
     rtol: float = 1e-8
@@ -55,15 +74,20 @@ class SimulationOptions:
     step_s: Optional[float] = None
 
     def __post_init__(self) -> None:
-        if self.path not in ("auto", "compiled", "interpreted"):
-            raise ParameterError("unknown simulation path", expected="'auto', 'compiled' or 'interpreted'", found=repr(self.path))
-        if not (self.rtol > 0 and self.atol > 0):
-            raise ParameterError("tolerances must be positive", found=f"rtol={self.rtol}, atol={self.atol}")
-        if self.nodes < 2:
-            raise ParameterError("nodes must be at least 2", found=self.nodes)
-        if self.max_interval_s is not None and not self.max_interval_s > 0:
-            raise ParameterError("max_interval_s must be positive", found=self.max_interval_s)
-        if self.method == "rk4" and not (self.step_s is not None and self.step_s > 0):
+        if not isinstance(self.path, str) or self.path not in PATHS:
+            raise ParameterError("unknown simulation path", parameter="path", expected="'auto', 'compiled' or 'interpreted'",
+                                 found=repr(self.path))
+        if not (_is_real(self.rtol) and self.rtol > 0 and _is_real(self.atol) and self.atol > 0):
+            raise ParameterError("tolerances must be positive", parameter="rtol, atol", expected="finite numbers > 0",
+                                 found=f"rtol={self.rtol!r}, atol={self.atol!r}")
+        _check_method(self.method, self.path)
+        _check_integer("nodes", self.nodes, 2)
+        _check_optional_positive("max_interval_s", self.max_interval_s)
+        _check_integer("max_steps", self.max_steps, 1)
+        if not isinstance(self.jit, bool):
+            raise ParameterError("jit must be True or False", parameter="jit", found=repr(self.jit))
+        _check_optional_positive("step_s", self.step_s)
+        if isinstance(self.method, str) and self.method.lower() == "rk4" and self.step_s is None:
             raise ParameterError(
                 "method='rk4' needs a positive step", parameter="step_s", expected="step_s > 0 [s]", found=self.step_s,
                 hint="e.g. SimulationOptions(method='rk4', step_s=1e-3)",
@@ -72,3 +96,46 @@ class SimulationOptions:
     def with_(self, **changes: object) -> "SimulationOptions":
         """A copy with some fields changed."""
         return replace(self, **changes)  # type: ignore[arg-type]
+
+
+def _is_real(value: Any) -> bool:
+    """A finite real number (``bool`` is not one)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _check_integer(name: str, value: Any, minimum: int) -> None:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        raise ParameterError(f"{name} must be an integer >= {minimum}", parameter=name,
+                             expected=f"int >= {minimum}", found=repr(value))
+
+
+def _check_optional_positive(name: str, value: Any) -> None:
+    if value is not None and not (_is_real(value) and value > 0):
+        raise ParameterError(f"{name} must be positive", parameter=name, expected="a finite number > 0 [s], or None",
+                             found=repr(value))
+
+
+def _check_method(method: Any, path: str) -> None:
+    """A method the path can use: see :data:`COMPILED_METHODS` and :data:`INTERPRETED_METHODS`."""
+    if method is None:
+        return
+    if isinstance(method, type):
+        from scipy.integrate import OdeSolver
+
+        if issubclass(method, OdeSolver) and path == "interpreted":
+            return
+        raise ParameterError("a solver class is a method of the interpreted path only", parameter="method",
+                             expected="a subclass of scipy.integrate.OdeSolver with path='interpreted'",
+                             found=f"{method!r} with path={path!r}")
+    if not isinstance(method, str):
+        raise ParameterError("method must be a name", parameter="method", expected="str or None", found=repr(method))
+    if path == "interpreted":
+        known = method in INTERPRETED_METHODS or method.lower() == "rk4"
+        expected = f"one of {list(INTERPRETED_METHODS)} (scipy.integrate.solve_ivp), or 'rk4'"
+    else:
+        known = method.lower() in COMPILED_METHODS or method in INTERPRETED_METHODS
+        expected = f"one of {list(COMPILED_METHODS)} (compiled path) or {list(INTERPRETED_METHODS)} (interpreted path)"
+    if not known:
+        close = [m for m in INTERPRETED_METHODS + COMPILED_METHODS if m.lower() == method.lower()]
+        raise ParameterError(f"unknown integration method for path={path!r}", parameter="method", expected=expected,
+                             found=repr(method), hint=f"did you mean {close[0]!r}?" if close else None)
