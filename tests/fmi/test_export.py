@@ -396,3 +396,36 @@ def test_model_exchange_state_round_trip(exported_fmus: dict[str, Path]) -> None
     assert fmu.getReal([vr["qd[1]"], vr["der(arm.x[3])"]]) == before == [1.0, before[1]]
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_an_output_path_that_cannot_be_the_fmu_is_refused_before_export(tmp_path: Path) -> None:
+    diagram = recipe("arm_me_fmi2").build({})
+    folder = tmp_path / "out.fmu"
+    folder.mkdir()
+    with pytest.raises(ParameterError, match="the output file is a directory") as info:
+        export_fmu(diagram, folder)
+    assert info.value.context["found"] == str(folder) and str(folder / "out.fmu") in info.value.context["hint"]
+    assert list(folder.iterdir()) == []  # nothing written into it
+    plain = tmp_path / "notes.txt"
+    plain.write_text("a file\n")
+    with pytest.raises(ParameterError, match="folder is a regular file") as info:
+        export_fmu(diagram, plain / "sub" / "arm.fmu")
+    assert str(plain) in info.value.context["expected"]
+    for bad in (3.0, b"arm.fmu", None, ["arm.fmu"]):
+        with pytest.raises(ParameterError, match="the output file must be a path"):
+            export_fmu(diagram, bad)
+
+
+@pytest.mark.parametrize("argument, value", [
+    ("fmi_version", "2"), ("fmi_version", True), ("fmi_version", np.array([2, 3])), ("fmi_type", ["me"]),
+    ("parameters", "arm.J"), ("parameters", [1]), ("units", ["N.m"]), ("units", {"tau": 1}), ("solver", "rk4"),
+    ("options", {"nodes": 5}), ("output_derivatives", "yes"), ("description", 7), ("stop_time", -1.0),
+    ("stop_time", float("nan")), ("step_size", 0), ("step_size", "0.01"), ("validate", 1), ("validation", 1.0),
+    ("model_name", ""), ("model_name", 3),
+])
+def test_a_bad_argument_is_named_before_anything_is_generated(tmp_path: Path, argument: str, value: object) -> None:
+    diagram = recipe("arm_me_fmi2").build({})
+    with pytest.raises(ParameterError) as info:
+        export_fmu(diagram, tmp_path / "arm.fmu", **{argument: value})
+    assert info.value.context["parameter"] == argument
+    assert not (tmp_path / "arm.fmu").exists()

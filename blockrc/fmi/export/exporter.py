@@ -15,6 +15,7 @@ from ...framework.diagram import Diagram
 from ...framework.layout import Layout
 from ...simulation.evaluation import FusedSystem
 from ...simulation.options import SimulationOptions
+from .arguments import check_export_arguments, output_path
 from .build import compile_binary, write_tree, zip_tree
 from .codegen import SolverSettings, dependencies, generate, start_values
 from .model_description import DescriptionInfo, build_description, model_description
@@ -124,22 +125,19 @@ def export_fmu(
 
     Raises
     ------
+    ParameterError
+        An argument has the wrong type or value, or ``path`` cannot be the FMU
+        (it does not end in ``.fmu``, is a directory, or lies under a regular
+        file); checked before anything is generated.
     FmuError
         If the diagram cannot be exported, gcc fails, or a check fails (the FMU
         is then not written).
     """
-    if fmi_version not in (2, 3):
-        raise ParameterError("unsupported FMI version", parameter="fmi_version", expected="2 or 3", found=fmi_version)
-    if fmi_type not in ("me", "cs"):
-        raise ParameterError("unknown FMU type", parameter="fmi_type", expected="'me' or 'cs'", found=repr(fmi_type))
-    path = Path(path)
-    if path.suffix != ".fmu":
-        raise ParameterError("the output file must end in .fmu", parameter="path", found=str(path))
+    check_export_arguments(diagram, fmi_version, fmi_type, model_name, parameters, units, solver, options,
+                           output_derivatives, description, stop_time, step_size, validate, validation)
+    path = output_path(path)
     options = options or SimulationOptions()
     solver = solver or SolverSettings()
-    if solver.method not in ("dopri5", "rk4"):
-        raise ParameterError("unknown solver", parameter="solver.method", expected="'dopri5' or 'rk4'",
-                             found=repr(solver.method))
     flat = diagram.flat
     bad = [leaf.path for leaf in flat.leaves if not leaf.block.symbolic]
     if bad:
@@ -184,8 +182,12 @@ def export_fmu(
             spec = validation if validation is not None else ValidationSpec(stop_time=stop_time, step_size=step_size)
             checks = validate_export(candidate, diagram, fmi_version, fmi_type, spec, options,
                                      held_outputs=_held_outputs(fused, layout), deferred_events=not gen.eager_events)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        shutil.move(str(candidate), str(path))
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            shutil.move(str(candidate), str(path))
+        except OSError as exc:
+            raise FmuError("the FMU could not be written", found=str(path),
+                           reason=exc.strerror or str(exc)) from exc
     return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks)
 
 
