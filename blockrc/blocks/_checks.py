@@ -3,32 +3,83 @@
 Every helper raises a :class:`~blockrc.errors.ParameterError` (or a
 :class:`~blockrc.errors.ShapeMismatchError` for a signal whose inferred width
 does not fit) naming the block, the parameter, what was expected and what was
-found.
+found. Whatever the value -- any type, NaN, infinity, a number beyond the float
+range, a ragged list, an array of any shape -- the helpers raise nothing else
+(pinned by ``tests/test_bad_input_properties.py``). Sizes are bounded
+(:data:`MAX_COUNT`, :data:`MAX_PORTS`, :data:`MAX_STATE`), so that a typo such as
+``width=10**9`` is an error at once, not an hour of allocation.
 """
 
 from __future__ import annotations
 
 import numbers
+import warnings
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
 from ..errors import ParameterError, ShapeMismatchError
 
+_ComplexWarning = getattr(np, "exceptions", np).ComplexWarning
 
-def check_int(value: Any, block: str, parameter: str, minimum: int) -> int:
-    """Return ``value`` as an int ``>= minimum`` (bool refused), or raise."""
+#: Largest count a block takes (a width, a number of samples or taps).
+MAX_COUNT = 1_000_000
+#: Largest number of ports of one block.
+MAX_PORTS = 1_000
+#: Largest state (or stored history) of one block, in numbers.
+MAX_STATE = 10_000_000
+
+
+def check_int(value: Any, block: str, parameter: str, minimum: int, maximum: int = MAX_COUNT) -> int:
+    """Return ``value`` as an int in ``[minimum, maximum]`` (bool refused), or raise."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise ParameterError(
             f"{parameter} must be an integer", block=block, parameter=parameter,
-            expected=f"int >= {minimum}", found=repr(value),
+            expected=f"int >= {minimum}", found=_short_repr(value),
         )
     if value < minimum:
         raise ParameterError(
             f"{parameter} is too small", block=block, parameter=parameter,
-            expected=f"int >= {minimum}", found=int(value),
+            expected=f"int >= {minimum}", found=_short_repr(value),
+        )
+    if value > maximum:
+        raise ParameterError(
+            f"{parameter} is too large", block=block, parameter=parameter,
+            expected=f"int <= {maximum}", found=_short_repr(value),
         )
     return int(value)
+
+
+def check_port_count(count: int, block: str, parameter: str) -> int:
+    """``count`` if a block may have that many ports (at most :data:`MAX_PORTS`), else raise."""
+    if count > MAX_PORTS:
+        raise ParameterError(f"{parameter} gives too many ports", block=block, parameter=parameter,
+                             expected=f"at most {MAX_PORTS} ports", found=f"{count} ports")
+    return count
+
+
+def check_state_size(size: int, block: str, parameter: str) -> int:
+    """``size`` if a block may store that many numbers (at most :data:`MAX_STATE`), else raise."""
+    if size > MAX_STATE:
+        raise ParameterError(f"{parameter} gives a state that is too large", block=block, parameter=parameter,
+                             expected=f"at most {MAX_STATE} numbers", found=f"{size} numbers")
+    return size
+
+
+def check_flag(value: Any, block: str, parameter: str) -> bool:
+    """``value`` as a bool (``True``/``False``, or a numpy bool), else raise."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ParameterError(f"{parameter} must be True or False", block=block, parameter=parameter,
+                         found=_short_repr(value))
+
+
+def _short_repr(value: Any) -> str:
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a repr that fails (or an int too long to print) still gets named
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def check_optional_width(width: Any, block: str, parameter: str = "width") -> Optional[int]:
@@ -39,12 +90,12 @@ def check_optional_width(width: Any, block: str, parameter: str = "width") -> Op
 def check_real(value: Any, block: str, parameter: str, *, positive: bool = False, finite: bool = True) -> float:
     """Return ``value`` as a float (optionally > 0 and finite), or raise."""
     if isinstance(value, bool):
-        raise ParameterError(f"{parameter} must be a number", block=block, parameter=parameter, found=repr(value))
+        raise ParameterError(f"{parameter} must be a number", block=block, parameter=parameter, found=_short_repr(value))
     try:
         number = float(value)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise ParameterError(
-            f"{parameter} must be a number", block=block, parameter=parameter, found=repr(value)
+            f"{parameter} must be a number", block=block, parameter=parameter, found=_short_repr(value)
         ) from exc
     if finite and not np.isfinite(number):
         raise ParameterError(f"{parameter} must be finite", block=block, parameter=parameter, found=number)
@@ -58,13 +109,17 @@ def check_real(value: Any, block: str, parameter: str, *, positive: bool = False
 def real_array(value: Any, block: str, parameter: str, *, finite: bool = True) -> np.ndarray:
     """``value`` as a float array (any dimension), or raise."""
     try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
+        with warnings.catch_warnings():  # a complex value is not silently cut to its real part
+            warnings.simplefilter("error", _ComplexWarning)
+            arr = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError, _ComplexWarning) as exc:
         raise ParameterError(
-            f"{parameter} must be numeric", block=block, parameter=parameter, found=repr(value)[:80]
+            f"{parameter} must be numeric", block=block, parameter=parameter, found=_short_repr(value)
         ) from exc
+    check_state_size(arr.size, block, parameter)
     if finite and not np.all(np.isfinite(arr)):
-        raise ParameterError(f"{parameter} must be finite", block=block, parameter=parameter, found=arr.tolist())
+        raise ParameterError(f"{parameter} must be finite", block=block, parameter=parameter,
+                             found=_short_repr(arr.tolist()))
     return arr
 
 
@@ -119,13 +174,14 @@ def check_signs(signs: Any, block: str, parameter: str, allowed: str) -> tuple[s
         except TypeError as exc:
             raise ParameterError(
                 f"{parameter} must be a string or a list", block=block, parameter=parameter,
-                expected=f"characters from {allowed!r}", found=repr(signs),
+                expected=f"characters from {allowed!r}", found=_short_repr(signs),
             ) from exc
     if not items or any(not isinstance(s, str) or s not in allowed or len(s) != 1 for s in items):
         raise ParameterError(
             f"{parameter} must be a non-empty sequence of operators", block=block, parameter=parameter,
-            expected=f"characters from {allowed!r}", found=repr(signs),
+            expected=f"characters from {allowed!r}", found=_short_repr(signs),
         )
+    check_port_count(len(items), block, parameter)
     return items
 
 
@@ -152,15 +208,16 @@ def check_matrix_shape(matrix: np.ndarray, shape: tuple[int, int], block: str, p
 def port_widths(widths: Any, block: str) -> list[int]:
     """Port widths from a count (that many scalar ports) or a list of widths."""
     if isinstance(widths, numbers.Integral) and not isinstance(widths, bool):
-        return [1] * check_int(widths, block, "widths", 1)
+        return [1] * check_port_count(check_int(widths, block, "widths", 1), block, "widths")
     try:
         items = list(widths)
     except TypeError as exc:
         raise ParameterError(
-            "widths must be a count or a list of widths", block=block, parameter="widths", found=repr(widths)
+            "widths must be a count or a list of widths", block=block, parameter="widths", found=_short_repr(widths)
         ) from exc
     if not items:
         raise ParameterError("widths must not be empty", block=block, parameter="widths", found="[]")
+    check_port_count(len(items), block, "widths")
     return [check_int(w, block, "widths", 1) for w in items]
 
 

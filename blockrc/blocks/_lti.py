@@ -84,7 +84,7 @@ def _input_output_matrices(n: int, B: Any, C: Any, D: Any, block: str) -> tuple[
     shape = (c.shape[0], b.shape[1])
     if D is None:
         d = np.zeros(shape)
-    elif np.ndim(D) == 0:
+    elif real_array(D, block, "D").ndim == 0:
         d = np.full(shape, float(real_array(D, block, "D")))
     else:
         d = _matrix(D, block, "D", "row")
@@ -179,6 +179,18 @@ def initial_state(x0: Any, n: int, block: str) -> np.ndarray:
     return arr
 
 
+def divide_by_leading(num: np.ndarray, den: np.ndarray, block: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(num / den[0], den / den[0])``, or a ParameterError if that overflows (a tiny ``den[0]``)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        b, a = num / den[0], den / den[0]
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ParameterError(
+            "the coefficients overflow when divided by the leading coefficient of den", block=block,
+            parameter="num, den", expected="a leading coefficient of den that is not tiny", found=f"den[0] = {den[0]!r}",
+        )
+    return b, a
+
+
 def polynomial(value: Any, block: str, parameter: str) -> np.ndarray:
     """Coefficients of a polynomial (highest power first), leading zeros removed."""
     arr = real_array(value, block, parameter)
@@ -220,8 +232,7 @@ def controllable_canonical(num: Any, den: Any, block: str) -> Matrices:
             parameter="num", expected=f"degree <= {n}", found=f"degree {b.size - 1}",
             hint="an improper transfer function differentiates its input; add poles to make it proper",
         )
-    b = np.concatenate((np.zeros(n + 1 - b.size), b)) / a[0]
-    a = a / a[0]
+    b, a = divide_by_leading(np.concatenate((np.zeros(n + 1 - b.size), b)), a, block)
     d = np.array([[b[0]]])
     if n == 0:
         return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), d

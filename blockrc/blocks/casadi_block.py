@@ -112,9 +112,9 @@ class CasadiBlock(LeafBlock):
             self._check_symbol(sym, what, kind, name, column=not what.startswith("parameter"))
         if time is not None and time.numel() != 1:
             raise SymbolicError("the time symbol must be a scalar", block=name, parameter="time", found=time.shape)
-        out_exprs = {k: kind(v) if not isinstance(v, kind) else v for k, v in out_exprs.items()}
+        out_exprs = {k: _expression(v, kind, f"outputs[{k!r}]", name) for k, v in out_exprs.items()}
         if derivative is not None:
-            derivative = kind(derivative) if not isinstance(derivative, kind) else derivative
+            derivative = _expression(derivative, kind, "derivative", name)
             if derivative.numel() != state.numel():
                 raise SymbolicError(
                     "the derivative does not match the state", block=name, parameter="derivative",
@@ -376,3 +376,16 @@ def _parameter_default(default: Any, sym: Any, parameter: str, block: str) -> np
         "parameter default does not match its symbol", block=block, parameter=parameter,
         expected=f"shape {(rows, cols)}" if cols > 1 else f"{rows} values", found=f"shape {value.shape}",
     )
+
+
+def _expression(value: Any, kind: Any, what: str, block: str) -> Any:
+    """``value`` as a CasADi expression of ``kind`` (SX or MX), or a SymbolicError naming it."""
+    if isinstance(value, kind):
+        return value
+    try:
+        return kind(value)
+    except (NotImplementedError, RuntimeError, TypeError, ValueError, OverflowError) as exc:
+        raise SymbolicError(
+            f"{what} is not a CasADi expression", block=block, parameter=what.split("[")[0],
+            expected=f"a casadi.{kind.__name__} expression or a number", found=repr(value)[:80],
+        ) from exc

@@ -6,7 +6,7 @@ from typing import Any, Optional
 
 from ..framework.block import LeafBlock
 from ..framework.sample_time import TimeLike
-from ._checks import check_int, signal_width
+from ._checks import check_int, check_state_size, signal_width
 from ._lti import shift_in
 
 
@@ -57,6 +57,7 @@ class Delay(LeafBlock):
         super().__init__(name)
         self.n = check_int(n, name, "n", 1)
         w, value = signal_width(initial, width, name)
+        check_state_size(self.n * w, name, "n, width")
         self.declare_input("u", w)
         self.declare_discrete_state(value.reshape(1, -1).repeat(self.n, axis=0).reshape(-1))
         self.declare_periodic_update(period_s, offset_s, lambda t, x, u, p: shift_in(x.discrete, u[0], w))

@@ -9,8 +9,8 @@ import numpy as np
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.sample_time import TimeLike
-from ._checks import check_int, real_vector
-from ._lti import discrete_period, is_control_system, polynomial, siso_coefficients
+from ._checks import check_int, check_state_size, real_vector
+from ._lti import discrete_period, divide_by_leading, is_control_system, polynomial, siso_coefficients
 
 
 class DiscreteTransferFunction(LeafBlock):
@@ -96,9 +96,10 @@ class DiscreteTransferFunction(LeafBlock):
             )
         w = check_int(width, name, "width", 1)
         size = max(a.size, b.size)
-        b = np.concatenate((b, np.zeros(size - b.size))) / a[0]
-        a = np.concatenate((a, np.zeros(size - a.size))) / a[0]
+        b, a = divide_by_leading(np.concatenate((b, np.zeros(size - b.size))),
+                                 np.concatenate((a, np.zeros(size - a.size))), name)
         order = size - 1
+        check_state_size(order * w, name, "den, width")
         feedthrough = bool(b[0] != 0)
         self.declare_input("u", w)
         self.declare_parameter("num", b)

@@ -9,7 +9,7 @@ import numpy as np
 from ..framework.block import LeafBlock
 from ..framework.sample_time import TimeLike
 from ..errors import ParameterError
-from ._checks import check_int, real_array, real_vector
+from ._checks import check_int, check_state_size, real_array, real_vector
 from ._lti import shift_in
 
 
@@ -60,6 +60,7 @@ class FIR(LeafBlock):
         h = real_vector(coefficients, name, "coefficients")
         w = check_int(width, name, "width", 1)
         n = h.size - 1
+        check_state_size(n * w, name, "coefficients, width")
         feedthrough = bool(h[0] != 0)
         self.declare_input("u", w)
         self.declare_parameter("h", h)

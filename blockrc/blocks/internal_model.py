@@ -6,7 +6,7 @@ import numpy as np
 
 from ..framework.block import LeafBlock
 from ..framework.sample_time import TimeLike
-from ._checks import check_int
+from ._checks import check_flag, check_int, check_state_size
 from ._lti import shift_in
 
 
@@ -58,8 +58,9 @@ class InternalModel(LeafBlock):
         super().__init__(name)
         n = check_int(N, name, "N", 1)
         w = check_int(width, name, "width", 1)
+        check_state_size(n * w, name, "N, width")
         self.N = n
-        self.delayed = bool(delayed)
+        self.delayed = check_flag(delayed, name, "delayed")
         self.declare_input("u", w)
         self.declare_discrete_state(np.zeros(n * w))
         # Both forms push u_k + (oldest slot): y_k for the plain model, v_k for the delayed one.

@@ -9,7 +9,7 @@ from scipy.integrate import quad_vec
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
-from ._checks import check_history, check_int, check_real
+from ._checks import check_flag, check_history, check_int, check_real
 
 
 class MovingAverage(LeafBlock):
@@ -77,7 +77,7 @@ class MovingAverage(LeafBlock):
         x0 = np.zeros(w) if history is None else self._history_mean(history, T, w, breakpoints, name)
         self.declare_continuous_state(x0, lambda t, x, u, p: (u[0] - u[1]) / T)
         self.declare_output("y", lambda t, x, u, p: x.continuous, width=w, depends_on=())
-        if derivative_output:
+        if check_flag(derivative_output, name, "derivative_output"):
             self.declare_output("dy", lambda t, x, u, p: (u[0] - u[1]) / T, width=w, depends_on=("u", "u@window"))
 
     @staticmethod

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import BlockDefinitionError, ParameterError
 from ..framework.block import LeafBlock, check_name
 from ..framework.sample_time import Continuous, TimeLike
-from ._checks import check_int, real_array
+from ._checks import check_int, check_port_count, real_array
 
 PortSpec = Union[int, Sequence[int], Mapping[str, int]]
 
@@ -257,6 +257,8 @@ def _as_output(value: Any, width: int, port: str, block: str, t: Any) -> np.ndar
 
 def _ports(spec: Any, base: str, block: str, parameter: str, *, allow_none: bool) -> dict[str, int]:
     """Port names and widths from a width, a list of widths or a dict."""
+    if isinstance(spec, (Mapping, list, tuple)):
+        check_port_count(len(spec), block, parameter)
     if isinstance(spec, Mapping):
         ports = {}
         for key, width in spec.items():

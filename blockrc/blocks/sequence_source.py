@@ -10,7 +10,7 @@ import casadi as ca
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.sample_time import TimeLike
-from ._checks import check_int, real_array
+from ._checks import check_flag, check_int, real_array
 
 
 class SequenceSource(LeafBlock):
@@ -55,6 +55,7 @@ class SequenceSource(LeafBlock):
                 expected="a non-empty 1-D sequence or 2-D array", found=f"shape {v.shape}",
             )
         n = v.shape[1]
+        cyclic = check_flag(cyclic, name, "cyclic")
         if cyclic and isinstance(shift, numbers.Integral) and not isinstance(shift, bool):
             shift = int(shift) % n
         else:  # non-integers are refused, and a one-shot sequence cannot start before its first value

@@ -6,6 +6,7 @@ import math
 from typing import Any, Optional
 
 import casadi as ca
+import numpy as np
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
@@ -71,7 +72,9 @@ class Sine(LeafBlock):
                 expected="one of them", found=f"frequency_hz={frequency_hz!r}, omega={omega!r}",
             )
         if omega is None:
-            w = 2.0 * math.pi * real_vector(frequency_hz, name, "frequency_hz")
+            with np.errstate(over="ignore"):  # a frequency so high that omega overflows is refused below
+                w = 2.0 * math.pi * real_vector(frequency_hz, name, "frequency_hz")
+            w = real_vector(w, name, "frequency_hz")
         else:
             w = real_vector(omega, name, "omega")
         values = {

@@ -16,6 +16,7 @@ single correctly rounded division, so no error accumulates over millions of tick
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from fractions import Fraction
 from math import gcd
@@ -30,8 +31,20 @@ def to_fraction(value: TimeLike, what: str = "time") -> Fraction:
     """Convert a time given as int, float, decimal string or Fraction to a Fraction.
 
     Floats are read through ``repr`` (the shortest decimal that round-trips), so
-    ``to_fraction(0.1) == Fraction(1, 10)``.
+    ``to_fraction(0.1) == Fraction(1, 10)``. A time beyond the float range (such
+    as ``10**400``) is refused: the scheduler converts instants to float.
     """
+    fraction = _exact(value, what)
+    if abs(fraction) > _FLOAT_MAX:
+        raise SampleTimeError(f"{what} must be finite", expected=f"|{what}| <= {sys.float_info.max:g} s",
+                              found=repr(value)[:40])
+    return fraction
+
+
+_FLOAT_MAX = Fraction(sys.float_info.max)
+
+
+def _exact(value: TimeLike, what: str) -> Fraction:
     if isinstance(value, Fraction):
         return value
     if isinstance(value, bool):
@@ -48,9 +61,9 @@ def to_fraction(value: TimeLike, what: str = "time") -> Fraction:
         except ValueError as exc:
             raise SampleTimeError(f"{what} is not a number", found=repr(value)) from exc
     try:  # numpy scalars and the like
-        return to_fraction(float(value), what)
-    except (TypeError, ValueError) as exc:
-        raise SampleTimeError(f"{what} must be a number", found=repr(value)) from exc
+        return _exact(float(value), what)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise SampleTimeError(f"{what} must be a number", found=repr(value)[:80]) from exc
 
 
 @dataclass(frozen=True)

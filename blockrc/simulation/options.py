@@ -99,8 +99,13 @@ class SimulationOptions:
 
 
 def _is_real(value: Any) -> bool:
-    """A finite real number (``bool`` is not one)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
+    """A finite real number (``bool`` is not one; nor is an int beyond the float range)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
 
 
 def _check_integer(name: str, value: Any, minimum: int) -> None:

@@ -10,7 +10,7 @@ from blockrc.simulation.options import COMPILED_METHODS, INTERPRETED_METHODS
 
 BAD = [
     ("rtol", 0.0), ("rtol", -1e-6), ("rtol", float("nan")), ("rtol", float("inf")), ("rtol", "1e-6"), ("rtol", True),
-    ("rtol", None), ("rtol", [1e-6]), ("atol", 0), ("atol", "small"),
+    ("rtol", None), ("rtol", [1e-6]), ("rtol", 10**400), ("max_interval_s", 10**400), ("atol", 0), ("atol", "small"),
     ("path", "fast"), ("path", None), ("path", ["auto"]), ("path", np.array(["auto", "compiled"])),
     ("method", "euler"), ("method", 4), ("method", ["bdf"]), ("method", int),
     ("nodes", 2.5), ("nodes", 1), ("nodes", 0), ("nodes", -3), ("nodes", "17"), ("nodes", True), ("nodes", None),

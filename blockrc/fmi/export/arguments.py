@@ -103,8 +103,18 @@ def _flag(value: Any, name: str) -> None:
         raise ParameterError(f"{name} must be True or False", parameter=name, found=repr(value)[:80])
 
 
+def _is_positive(value: Any) -> bool:
+    """A finite real number > 0 (``bool`` is not one; nor is an int beyond the float range)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return False
+    try:
+        return math.isfinite(float(value)) and value > 0
+    except OverflowError:
+        return False
+
+
 def _positive(value: Any, name: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and value > 0):
+    if not _is_positive(value):
         raise ParameterError(f"{name} must be a positive number of seconds", parameter=name,
                              expected="a finite number > 0 [s]", found=repr(value)[:80])
 
@@ -115,6 +125,6 @@ def _check_solver(solver: SolverSettings) -> None:
                              found=repr(solver.method)[:80])
     for field in ("rtol", "atol", "fixed_step_s"):
         value: Optional[Any] = getattr(solver, field)
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and value > 0):
+        if not _is_positive(value):
             raise ParameterError(f"solver.{field} must be positive", parameter=f"solver.{field}",
                                  expected="a finite number > 0", found=repr(value)[:80])

@@ -54,8 +54,9 @@ class ExportReport:
 
 
 def _identifier(name: str) -> str:
-    ident = re.sub(r"[^A-Za-z0-9_]", "_", name)
-    return ident if ident[:1].isalpha() else f"m_{ident}"
+    """A C and CasADi identifier from a model name: letters, digits, single underscores."""
+    ident = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", name)).strip("_")
+    return ident if ident[:1].isalpha() else f"m_{ident}".rstrip("_")
 
 
 def export_fmu(

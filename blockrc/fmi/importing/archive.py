@@ -197,6 +197,9 @@ class FmuArchive:
 
 def open_fmu(path: Any) -> FmuArchive:
     """Open and check an FMU file; raises :class:`~blockrc.errors.FmuError`."""
+    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
+        raise FmuError("the FMU must be given by its path", parameter="path", expected="str or pathlib.Path",
+                       found=repr(path)[:80])
     return FmuArchive(os.fspath(path))
 
 

@@ -24,6 +24,21 @@ from .variables import PortMap, VariableGroup, group_variables, identifier, vari
 Settings = list[tuple[VariableGroup, Any]]
 
 
+def check_port_map(port_map: Any, block: str, fmu: str) -> PortMap:
+    """``port_map`` (``None`` for none) if it maps port names to variable names, else a ParameterError."""
+    if port_map is None:
+        return {}
+    good = isinstance(port_map, Mapping) and all(
+        isinstance(port, str) and (isinstance(v, str) or (isinstance(v, (list, tuple)) and v
+                                                           and all(isinstance(n, str) for n in v)))
+        for port, v in port_map.items())
+    if not good:
+        raise ParameterError("port_map must map port names to variable names", block=block, fmu=fmu,
+                             parameter="port_map", expected="a dict such as {'u': ['u[1]', 'u[2]']}",
+                             found=repr(port_map)[:80])
+    return port_map
+
+
 def _split_port_map(port_map: Optional[PortMap], names: set[str]) -> dict[str, Any]:
     out = {}
     for port, vars_ in (port_map or {}).items():
@@ -76,6 +91,7 @@ class FmuBlockBase(LeafBlock):
         ins = [v for v in variables if v.causality == "input"]
         outs = [v for v in variables if v.causality == "output"]
         pars = [v for v in variables if v.causality == "parameter" and v.variability in ("fixed", "tunable")]
+        port_map = check_port_map(port_map, name, label)
         in_map = _split_port_map(port_map, {v.name for v in ins})
         out_map = _split_port_map(port_map, {v.name for v in outs})
         unplaced = [port for port in (port_map or {}) if port not in in_map and port not in out_map]

@@ -39,6 +39,9 @@ def fmu_block(
     (('tau',), ('q', 'qd'))
     """
     archive = path if isinstance(path, FmuArchive) else open_fmu(path)
+    if kind is not None and not isinstance(kind, str):
+        raise FmuError("unknown FMU interface", block=name, fmu=archive.label, expected=list(KIND_TITLES),
+                       found=repr(kind)[:80])
     if kind is None:
         kind = "cs" if "cs" in archive.kinds else "me"
     if kind == "cs":
