@@ -1,6 +1,6 @@
 """What a sweep computes: a *target* maps a group of cells to their metrics.
 
-A target is a small picklable object sent once to every Dask worker. Cells
+A target is a small picklable object sent with every Dask task. Cells
 that share a :meth:`SweepTarget.structure_key` share one diagram: the worker
 builds it once (:func:`cached_diagram`, one cache per worker process) and runs
 the group's cells as contexts of that diagram, in one batch when the engine
