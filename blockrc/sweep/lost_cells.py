@@ -44,9 +44,10 @@ def loss_text(exc: BaseException) -> str:
 
 
 def death_outcome(cell: Cell, exc: BaseException, tries: int, worker: str) -> CellOutcome:
-    """The stored failure of a cell whose worker died on each of its ``tries`` runs alone."""
-    message = (f"worker died while running this cell ({tries} {'try' if tries == 1 else 'tries'} alone; "
-               f"last: {loss_text(exc)})")
+    """The stored failure of a cell whose task was lost on each of its ``tries`` runs alone."""
+    what = ("worker died while running this cell" if type(exc).__name__ == "KilledWorker"
+            else "the task of this cell was lost on the cluster")
+    message = f"{what} ({tries} {'try' if tries == 1 else 'tries'} alone; last: {loss_text(exc)})"
     return CellOutcome(cell_key(cell), dict(cell), None, message, 0.0, worker)
 
 
