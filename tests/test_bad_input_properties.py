@@ -46,6 +46,8 @@ from blockrc.fmi.importing import fmu_block
 CALL_DEADLINE_S = 10
 #: Random calls per entry point.
 EXAMPLES = 60
+#: Longest the calls of one entry point may take together [s]: a call that hangs fails the test here.
+ITEM_TIMEOUT_S = 180
 
 
 @dataclass(frozen=True)
@@ -200,7 +202,7 @@ def test_the_valid_call_succeeds(entry, resources):
     entry.call(**entry.valid(resources))
 
 
-@pytest.mark.timeout(CALL_DEADLINE_S * EXAMPLES)
+@pytest.mark.timeout(ITEM_TIMEOUT_S)
 @pytest.mark.parametrize("entry", ENTRY_POINTS, ids=lambda e: e.name)
 def test_a_bad_argument_raises_only_blockrc_errors(entry, resources):
     names = entry.arguments()
