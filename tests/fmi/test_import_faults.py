@@ -119,3 +119,12 @@ def test_a_value_that_is_not_a_number_is_a_parameter_error(fmus, kind, options, 
     assert (ctx["block"], ctx["fmu"], ctx["parameter"]) == ("arm", "lag_fmi2.fmu", parameter)
     assert str(info.value).startswith(("an FMU parameter or start value must be", "parameters must map",
                                        "start_values must map"))
+
+
+@pytest.mark.parametrize("period", ["soon", 0, -0.1, 10**400])
+def test_a_bad_communication_period_names_the_block(fmus, period):
+    from blockrc.errors import SampleTimeError
+
+    with pytest.raises(SampleTimeError) as info:
+        fmu_block("arm", fmus["lag_fmi2"], "cs", communication_period_s=period)
+    assert info.value.context["block"] == "arm" and list(info.value.context)[0] == "block"

@@ -99,3 +99,10 @@ def test_a_bad_sample_time_names_its_block(kind, period, offset):
     assert info.value.context["block"] == "hold"
     assert list(info.value.context)[0] == "block"  # named first
     assert str(info.value).splitlines()[1] == "  block: hold"
+
+
+def test_a_time_beyond_the_float_range_is_refused():
+    for value in (10**400, -10**400, "1e400", Fraction(10**400, 3)):
+        with pytest.raises(SampleTimeError, match="must be finite"):
+            to_fraction(value, "period")
+    assert to_fraction(10**300) == 10**300

@@ -8,6 +8,7 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
+from ...errors import SampleTimeError
 from ...framework.sample_time import TimeLike, to_fraction
 from .base import FmuBlockBase
 from .errors import FmuError
@@ -87,8 +88,11 @@ class CoSimulationFmu(FmuBlockBase):
                     fmu=self.archive.label, parameter="communication_period_s", expected="a period in seconds",
                 )
             communication_period_s = str(de.stepSize)
-        self.period = to_fraction(communication_period_s, "communication period")
-        self.offset = to_fraction(offset_s, "offset")
+        try:
+            self.period = to_fraction(communication_period_s, "communication period")
+            self.offset = to_fraction(offset_s, "offset")
+        except SampleTimeError as exc:  # name the block first, as for every sample time
+            raise SampleTimeError(exc.message, block=name, fmu=self.archive.label, **exc.context) from None
         for g in self.input_groups:
             self.declare_input(g.name, g.width)
         self._out_slices = {}
