@@ -26,7 +26,7 @@ from typing import Any, Callable, NamedTuple, Optional, Sequence, Union
 
 import numpy as np
 
-from ..errors import BlockDefinitionError, BlockOwnershipError, DiagramError, FrozenBlockError, ParameterError, UnknownPortError
+from ..errors import BlockDefinitionError, BlockOwnershipError, DiagramError, FrozenBlockError, ParameterError, SampleTimeError, UnknownPortError
 from .events import Direction, RunResource, TimeEvent, Witness
 from .ports import DelayedInput, InputPort, OutputPort, PortRef, SameAs, Unit
 from .sample_time import Constant, Continuous, Inherited, Periodic, SampleTime, TimeLike
@@ -270,7 +270,10 @@ class LeafBlock(Block):
         self._check_open("declare periodic update")
         if self._xc0.size:
             raise BlockDefinitionError("a block is either continuous or periodic", block=self.name)
-        self._sample_time = Periodic(period_s, offset_s)
+        try:
+            self._sample_time = Periodic(period_s, offset_s)
+        except SampleTimeError as exc:  # name the block first: the period alone does not say whose it is
+            raise SampleTimeError(exc.message, block=self.name, **exc.context) from None
         self._update = update
 
     def declare_sample_time(self, sample_time: SampleTime) -> None:

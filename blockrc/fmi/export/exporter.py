@@ -16,6 +16,7 @@ from ...framework.layout import Layout
 from ...framework.quantities import Quantity, as_quantity
 from ...simulation.evaluation import FusedSystem
 from ...simulation.options import SimulationOptions
+from .arguments import check_export_arguments, output_path
 from .build import compile_binary, write_tree, zip_tree
 from .codegen import SolverSettings, dependencies, generate, start_values
 from .continuous import continuous_part, fingerprint
@@ -67,8 +68,9 @@ INTERFACES = {"me": ("me",), "cs": ("cs",), "both": ("me", "cs")}
 
 
 def _identifier(name: str) -> str:
-    ident = re.sub(r"[^A-Za-z0-9_]", "_", name)
-    return ident if ident[:1].isalpha() else f"m_{ident}"
+    """A C and CasADi identifier from a model name: letters, digits, single underscores."""
+    ident = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", name)).strip("_")
+    return ident if ident[:1].isalpha() else f"m_{ident}".rstrip("_")
 
 
 def export_fmu(
@@ -147,24 +149,20 @@ def export_fmu(
 
     Raises
     ------
+    ParameterError
+        An argument has the wrong type or value, or ``path`` cannot be the FMU
+        (it does not end in ``.fmu``, is a directory, or lies under a regular
+        file); checked before anything is generated.
     FmuError
         If the diagram cannot be exported, gcc fails, or a check fails (the FMU
         is then not written).
     """
-    if fmi_version not in (2, 3):
-        raise ParameterError("unsupported FMI version", parameter="fmi_version", expected="2 or 3", found=fmi_version)
-    if fmi_type not in INTERFACES:
-        raise ParameterError("unknown FMU type", parameter="fmi_type", expected="'me', 'cs' or 'both'",
-                             found=repr(fmi_type))
+    check_export_arguments(diagram, fmi_version, fmi_type, model_name, parameters, units, solver, options,
+                           output_derivatives, description, stop_time, step_size, validate, validation)
+    path = output_path(path)
     interfaces = INTERFACES[fmi_type]
-    path = Path(path)
-    if path.suffix != ".fmu":
-        raise ParameterError("the output file must end in .fmu", parameter="path", found=str(path))
     options = options or SimulationOptions()
     solver = solver or SolverSettings()
-    if solver.method not in ("dopri5", "rk4"):
-        raise ParameterError("unknown solver", parameter="solver.method", expected="'dopri5' or 'rk4'",
-                             found=repr(solver.method))
     flat = diagram.flat
     bad = [leaf.path for leaf in flat.leaves if not leaf.block.symbolic]
     if bad:
@@ -216,8 +214,12 @@ def export_fmu(
                                         held_outputs=_held_outputs(fused, layout),
                                         deferred_events=not gen.eager_events)
                 checks.update(found if len(interfaces) == 1 else {f"{kind}_{k}": v for k, v in found.items()})
-        path.parent.mkdir(parents=True, exist_ok=True)
-        shutil.move(str(candidate), str(path))
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            shutil.move(str(candidate), str(path))
+        except OSError as exc:
+            raise FmuError("the FMU could not be written", found=str(path),
+                           reason=exc.strerror or str(exc)) from exc
     return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks,
                         tuple(variables.warnings))
 

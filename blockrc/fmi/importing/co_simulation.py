@@ -8,7 +8,7 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
-from ...errors import SimulationTerminated, SimulationWarning
+from ...errors import SampleTimeError, SimulationTerminated, SimulationWarning
 from ...framework.sample_time import TimeLike, to_fraction
 from .base import FmuBlockBase, feedthrough_ports
 from .errors import FmuError
@@ -107,8 +107,11 @@ class CoSimulationFmu(FmuBlockBase):
                     fmu=self.archive.label, parameter="communication_period_s", expected="a period in seconds",
                 )
             communication_period_s = str(de.stepSize)
-        self.period = to_fraction(communication_period_s, "communication period")
-        self.offset = to_fraction(offset_s, "offset")
+        try:
+            self.period = to_fraction(communication_period_s, "communication period")
+            self.offset = to_fraction(offset_s, "offset")
+        except SampleTimeError as exc:  # name the block first, as for every sample time
+            raise SampleTimeError(exc.message, block=name, fmu=self.archive.label, **exc.context) from None
         den = self.period.denominator * self.offset.denominator // gcd(self.period.denominator, self.offset.denominator)
         self._hit_grid = (self.offset.numerator * (den // self.offset.denominator),
                           self.period.numerator * (den // self.period.denominator), den)
