@@ -37,7 +37,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 import blockrc.blocks as blocks
-from blockrc import DiagramBuilder
+from blockrc import DiagramBuilder, simulate, simulate_batch
 from blockrc.errors import BlockrcError
 from blockrc.fmi.export import export_fmu
 from blockrc.fmi.importing import fmu_block
@@ -123,7 +123,20 @@ VALID_BLOCK_ARGUMENTS: dict[str, Callable[[Resources], dict[str, Any]]] = {
     "TransportDelay": lambda r: {"delay_s": 0.1},
     "UnitDelay": lambda r: {"period_s": 0.1},
     "ZeroOrderHold": lambda r: {"period_s": 0.1},
+    "CoulombFriction": lambda r: {"coulomb": 1.0, "viscous": 0.1},
+    "DeadZone": lambda r: {"lower": -0.5, "upper": 0.5},
+    "HitCrossing": lambda r: {"level": 0.0, "direction": "both"},
+    "PulseTrain": lambda r: {"period_s": 1.0, "width_s": 0.5},
+    "Relay": lambda r: {"on_point": 0.5, "off_point": -0.5},
+    "Sign": lambda r: {},
 }
+
+
+def _fed(diagram: Any) -> Any:
+    """A context of the tiny diagram with its input fixed."""
+    ctx = diagram.create_context()
+    ctx.fix_input("u", 1.0)
+    return ctx
 
 
 def _block_entry(name: str) -> EntryPoint:
@@ -137,6 +150,10 @@ ENTRY_POINTS: list[EntryPoint] = [_block_entry(name) for name in sorted(VALID_BL
                extra=("parameters", "start_values", "port_map", "offset_s", "build_from_sources")),
     EntryPoint("export_fmu", export_fmu, lambda r: {"diagram": r.diagram, "path": r.folder / "tiny.fmu",
                                                     "validate": False}),
+    EntryPoint("simulate", simulate, lambda r: {"diagram": r.diagram, "stop_time": 0.5, "context": _fed(r.diagram)},
+               extra=("rtol", "atol", "path", "method", "nodes", "max_interval_s", "event_tol_s", "zeno_events")),
+    EntryPoint("simulate_batch", simulate_batch, lambda r: {"diagram": r.diagram, "stop_time": 0.5,
+                                                            "contexts": [_fed(r.diagram)]}),
 ]
 
 

@@ -153,15 +153,22 @@ def test_incomplete_array_is_reported():
     assert [(g.name, g.width, g.variable_names) for g in groups] == [("a_b", 1, ["a.b"]), ("q", 2, ["q[1]", "q[2]"])]
 
 
-def test_state_events_and_time_events_are_refused_clearly(fmus):
+def test_state_events_and_time_events_become_witnesses_and_time_events(fmus):
+    from blockrc import DiagramBuilder, simulate
+
     for name in ("lag_fmi2_events", "lag_fmi3_events"):
-        with pytest.raises(FmuError, match="event indicators") as info:
-            fmu_block("plant", fmus[name], "me")
-        assert info.value.context["found"] == "1 event indicator(s)"
-        # the same FMU through Co-Simulation is fine
-        fmu_block("plant", fmus[name], "cs", communication_period_s=0.1)
-    with pytest.raises(FmuError, match="time event") as info:
-        fmu_block("plant", fmus["lag_fmi2_time_event"], "me")
-    assert info.value.context["function"] == "fmi2NewDiscreteStates"
-    assert "0.7" in info.value.context["found"]
+        block = fmu_block("plant", fmus[name], "me")
+        assert [w.name for w in block.witnesses] == ["event_indicators"]
+        fmu_block("plant", fmus[name], "cs", communication_period_s=0.1)  # Co-Simulation as before
+    block = fmu_block("plant", fmus["lag_fmi2_time_event"], "me")
+    b = DiagramBuilder("timed")
+    b.add(block)
+    for port in block.input_names:
+        b.export_input(block.input(port), port)
+    d = b.build()
+    ctx = d.create_context()
+    for port in block.input_names:
+        ctx.fix_input(port, np.zeros(d.flat.external_inputs[port].width))
+    r = simulate(d, 1.0, context=ctx)
+    assert 0.7 in [float(e) for e in r.events if e.kind == "time"]
     assert live_instances() == 0
