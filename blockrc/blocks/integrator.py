@@ -66,6 +66,9 @@ class Integrator(LeafBlock):
         n = x0.size
         self.declare_input("u", n)
         limited = lower is not None or upper is not None
+        if reset is not None and (not isinstance(reset, str) or reset not in ("rising", "falling", "both")):
+            raise ParameterError("unknown reset direction", block=name, parameter="reset",
+                                 expected="None, 'rising', 'falling' or 'both'", found=repr(reset)[:80])
         if reset is not None:
             self.declare_input("reset", 1)
             self.declare_parameter("x0", x0 if n > 1 else x0[0])

@@ -6,7 +6,7 @@ import casadi as ca
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
-from ._checks import check_real
+from ._checks import check_flag, check_real
 
 
 class Relay(LeafBlock):
@@ -62,7 +62,7 @@ class Relay(LeafBlock):
         self.declare_parameter("on_value", check_real(on_value, name, "on_value"))
         self.declare_parameter("off_value", check_real(off_value, name, "off_value"))
         self.declare_input("u", 1)
-        self.declare_discrete_state([1.0 if initially_on else 0.0])
+        self.declare_discrete_state([1.0 if check_flag(initially_on, name, 'initially_on') else 0.0])
         self.declare_output(
             "y", lambda t, x, u, p: ca.if_else(x.discrete[0] > 0.5, p["on_value"], p["off_value"]), depends_on=()
         )

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
-from ._checks import broadcast_vectors, check_optional_width, real_vector
+from ._checks import broadcast_vectors, check_flag, check_optional_width, real_vector
 
 
 class Saturation(LeafBlock):
@@ -80,7 +80,7 @@ class Saturation(LeafBlock):
             self.declare_output(
                 "y", lambda t, x, u, p: ca.fmin(ca.fmax(u[0], p["lower"]), p["upper"]), width=SameAs("u")
             )
-        if zero_crossings:
+        if check_flag(zero_crossings, name, 'zero_crossings'):
             w = n if vector else SameAs("u")
             self.declare_witness("upper", lambda t, x, u, p: corner(u[0], p["upper"]), "both", width=w)
             self.declare_witness("lower", lambda t, x, u, p: corner(u[0], p["lower"]), "both", width=w)

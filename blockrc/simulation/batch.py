@@ -15,7 +15,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..errors import DiagramError, SimulationError
+from ..errors import DiagramError, ParameterError, SimulationError
 from ..framework.context import Context
 from ..framework.diagram import Diagram
 from .engines import CompiledEngine
@@ -54,7 +54,12 @@ def simulate_batch(
     if not isinstance(diagram, Diagram):
         raise DiagramError("simulate_batch needs a built Diagram", expected="Diagram", found=type(diagram).__name__)
     stop = check_time(stop_time, "stop_time")
+    if options is not None and not isinstance(options, SimulationOptions):
+        raise ParameterError("options must be SimulationOptions", parameter="options", found=type(options).__name__)
     options = (options or SimulationOptions()).with_(path="compiled")
+    if isinstance(contexts, (str, bytes)) or not hasattr(contexts, "__iter__"):
+        raise ParameterError("contexts must be a sequence of Context", parameter="contexts",
+                             expected="[diagram.create_context(), ...]", found=type(contexts).__name__)
     contexts = list(contexts)
     if not contexts:
         return []

@@ -101,15 +101,13 @@ class SimulationOptions:
         if not isinstance(self.jit, bool):
             raise ParameterError("jit must be True or False", parameter="jit", found=repr(self.jit))
         _check_optional_positive("step_s", self.step_s)
-        if not self.event_tol_s > 0 or not self.zeno_gap_s > 0:
-            raise ParameterError(
-                "event tolerances must be positive", found=f"event_tol_s={self.event_tol_s}, zeno_gap_s={self.zeno_gap_s}"
-            )
-        if self.max_event_iterations < 1 or self.zeno_events < 1:
-            raise ParameterError(
-                "event counts must be at least 1",
-                found=f"max_event_iterations={self.max_event_iterations}, zeno_events={self.zeno_events}",
-            )
+        for key in ("event_tol_s", "zeno_gap_s"):
+            value = getattr(self, key)
+            if not (_is_real(value) and value > 0):
+                raise ParameterError("event tolerances must be finite and positive", parameter=key,
+                                     expected="a number > 0 [s]", found=repr(value)[:80])
+        _check_integer("max_event_iterations", self.max_event_iterations, 1)
+        _check_integer("zeno_events", self.zeno_events, 1)
         if isinstance(self.method, str) and self.method.lower() == "rk4" and self.step_s is None:
             raise ParameterError(
                 "method='rk4' needs a positive step", parameter="step_s", expected="step_s > 0 [s]", found=self.step_s,

@@ -146,12 +146,14 @@ class SimulationResult:
             query = str(name)[len(top):] if str(name).startswith(top) else str(name)
             near = difflib.get_close_matches(query, short, n=5, cutoff=0.3)
             listed = near or [s for s in short if s not in self.output_names][:5]
+            context = dict(getattr(exc, "context", {}))
             raise UnknownPortError(
-                "no signal of this name in the result",
-                found=repr(name),
+                "unknown signal: no signal of this name in the result",
+                signal=repr(name), block=context.get("block"),
                 expected="an exported output or a block output 'path.port'",
                 outputs=", ".join(self.output_names) or "none",
-                **{"nearest block outputs" if near else "block outputs": ", ".join(listed) + ("" if near else " ...")},
+                block_outputs=context.get("block_outputs"),
+                **{"nearest block outputs": ", ".join(near)} if near else {},
             ) from exc
 
     def state(self, path: str) -> np.ndarray:

@@ -72,7 +72,10 @@ def check_time(value: Any, what: str) -> float:
     """``value`` as a finite float [s], or a :class:`ParameterError` naming it."""
     if isinstance(value, bool) or not isinstance(value, (numbers.Real, Fraction)):
         raise ParameterError(f"{what} must be a number of seconds", parameter=what, found=repr(value)[:80])
-    out = float(value)
+    try:
+        out = float(value)
+    except OverflowError:
+        out = math.inf
     if not math.isfinite(out):
         raise ParameterError(f"{what} must be finite", parameter=what, expected="a finite time [s]", found=out)
     return out

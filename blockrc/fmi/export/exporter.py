@@ -160,6 +160,9 @@ def export_fmu(
     check_export_arguments(diagram, fmi_version, fmi_type, model_name, parameters, units, solver, options,
                            output_derivatives, description, stop_time, step_size, validate, validation)
     path = output_path(path)
+    if quantities is not None and not isinstance(quantities, Mapping):
+        raise ParameterError("quantities must map port names to quantities", parameter="quantities",
+                             expected="a dict name -> Quantity", found=repr(quantities)[:80])
     interfaces = INTERFACES[fmi_type]
     options = options or SimulationOptions()
     solver = solver or SolverSettings()

@@ -170,9 +170,17 @@ class FmuBlockBase(LeafBlock):
     def _setting(self, key: str, value: Any, group: VariableGroup) -> Any:
         """A fixed setting's value in the form :meth:`FmuInstance.set_group` takes."""
         if group.kind == "string":
-            return [str(v) for v in ([value] if isinstance(value, str) else value)]
+            values = [value] if isinstance(value, str) else value
+            if not isinstance(values, (list, tuple)) or not all(isinstance(v, str) for v in values):
+                raise ParameterError("a String variable of the FMU needs a str", block=self.name,
+                                     fmu=self.archive.label, parameter=key, found=repr(value)[:80])
+            return list(values)
         if group.kind == "binary":
-            return [bytes(v) for v in ([value] if isinstance(value, (bytes, bytearray)) else value)]
+            values = [value] if isinstance(value, (bytes, bytearray)) else value
+            if not isinstance(values, (list, tuple)) or not all(isinstance(v, (bytes, bytearray)) for v in values):
+                raise ParameterError("a Binary variable of the FMU needs bytes", block=self.name,
+                                     fmu=self.archive.label, parameter=key, found=repr(value)[:80])
+            return [bytes(v) for v in values]
         if not group.is_numeric:
             raise FmuError(
                 f"blockrc cannot set a {group.type_name} variable", block=self.name, fmu=self.archive.label,
@@ -197,15 +205,6 @@ class FmuBlockBase(LeafBlock):
             "no such variable in the FMU", block=self.name, fmu=self.archive.label, parameter=key,
             hint="start_values takes variable names from modelDescription.xml or port/parameter names",
         )
-
-    def _setting(self, key: str, value: Any, group: VariableGroup) -> Any:
-        """The value(s) to set for ``group``: a list of one str for a String variable, else numbers."""
-        if group.type_name != "String":
-            return self._values(key, value, group.width)
-        if not isinstance(value, str):
-            raise ParameterError("a String variable of the FMU needs a str", block=self.name,
-                                 fmu=self.archive.label, parameter=key, found=repr(value)[:80])
-        return [value]
 
     def _values(self, key: str, value: Any, width: int) -> np.ndarray:
         try:
