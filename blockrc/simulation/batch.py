@@ -54,13 +54,13 @@ def simulate_batch(
     if not contexts:
         return []
     sims = [Simulator(diagram, ctx, options) for ctx in contexts]
-    if options.method == "rk4":
-        return _unrolled_batch(sims, float(stop_time))
     if len({sim.context.time for sim in sims}) != 1:
         raise SimulationError(
             "the runs of a batch must start at the same time",
             expected="one start time", found=sorted({sim.context.time for sim in sims}),
         )
+    if options.method == "rk4":
+        return _unrolled_batch(sims, float(stop_time))
     engine = sims[0].engine
     assert isinstance(engine, CompiledEngine)
     for sim in sims:
@@ -101,11 +101,12 @@ def _unrolled_batch(sims: list[Simulator], stop: float) -> list[SimulationResult
 
     raise_if_not_unrollable(sims[0])
     run = unrolled_run(sims[0], stop)
+    per_run = [run.arguments(sim.context) for sim in sims]
+    args = [_columns([values[k] for values in per_run]) for k in range(4)]
     for sim in sims:
-        sim._initialize()
-    args = [_columns([getattr(s, name) for s in sims]) for name in ("_xc", "_xdv", "_held", "_p", "_ext")]
-    out = [np.asarray(v) for v in run.mapped(len(sims))(*args)]
-    nx, ns, k = sims[0].layout.nx, sims[0].layout.n_signals, len(run.times)
+        sim._t, sim._initialized = float(sim.context.time), True
+    out = run.evaluate(*args)
+    nx, ns, k = sims[0].layout.nx, len(run.record_rows), len(run.times)
     for i, sim in enumerate(sims):
         xs, sig = out[0][:, i * k : (i + 1) * k], out[1][:, i * k : (i + 1) * k]
         sim._fill_unrolled(run, xs.reshape(nx, k), sig.reshape(ns, k), out[2][:, i], out[3][:, i], out[4][:, i])

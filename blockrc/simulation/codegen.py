@@ -5,43 +5,67 @@ default. With ``SimulationOptions(jit=True)`` its functions are instead generate
 as C by CasADi's :class:`casadi.CodeGenerator`, compiled once with the system C
 compiler into a shared library, and loaded back with :func:`casadi.external`.
 
-The library's file name carries a SHA-256 of the generated source (plus the
-compiler, its flags and the CasADi version), so the same diagram compiles once
-per machine: later runs, other processes and Dask workers load the cached
-library. Writes are atomic (compile to a temporary name, then rename), so
-concurrent compilations of the same source are safe.
-
-Cache folder: ``$BLOCKRC_CACHE_DIR``, else ``$XDG_CACHE_HOME/blockrc``, else
-``~/.cache/blockrc``.
+:func:`compile_library` names the library by a SHA-256 of the generated source
+(plus the compiler, its flags and the CasADi version), so the same functions
+compile once per machine: later runs, other processes and Dask workers load the
+cached library. :func:`compile_source` compiles source under a name the caller
+chose (the whole-run functions of :mod:`~blockrc.simulation.unrolled` are named
+by the hash of what they were traced from, so they are found without generating
+any C). Libraries live in the cache folder of :mod:`~blockrc.simulation.cache`
+(``$BLOCKRC_CACHE_DIR`` or the platform's user cache folder), are written
+atomically and evicted least recently used first.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import platform
+import sys
 import shutil
 import subprocess
 import tempfile
+from functools import lru_cache
 from pathlib import Path
 from typing import Sequence
 
 import casadi as ca
 
 from ..errors import SimulationError
+from . import cache
+from .cache import cache_dir
 
 #: Flags passed to the C compiler.
 CFLAGS = ("-O2", "-fPIC", "-shared")
 
+__all__ = ["CFLAGS", "cache_dir", "compiler", "compile_functions", "compile_library", "compile_source",
+           "generate_source", "machine_tag", "optimising_flags"]
 
-def cache_dir() -> Path:
-    """The folder of compiled libraries (created on demand)."""
-    env = os.environ.get("BLOCKRC_CACHE_DIR")
-    if env:
-        root = Path(env)
-    else:
-        root = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "blockrc"
-    root.mkdir(parents=True, exist_ok=True)
-    return root
+
+def optimising_flags() -> tuple[str, ...]:
+    """Flags for hot generated code: ``-O3``, and ``-march=native`` with gcc on x86-64 Linux.
+
+    Code built for this processor may not run on another one; callers that
+    cache it put :func:`machine_tag` into the cache key.
+    """
+    flags = ["-O3", "-fno-semantic-interposition", "-fPIC", "-shared"]
+    if sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64") and "gcc" in compiler():
+        flags.insert(1, "-march=native")
+    return tuple(flags)
+
+
+@lru_cache(maxsize=None)
+def machine_tag() -> str:
+    """The processor: machine, model and instruction-set flags, hashed (16 hex digits)."""
+    text = platform.machine() + platform.processor()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            info = fh.read()
+        text += "".join(line for line in info.splitlines(keepends=True)[:40]
+                        if line.startswith(("model name", "flags", "vendor_id", "Features", "CPU part")))
+    except OSError:
+        pass
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def compiler() -> str:
@@ -85,31 +109,46 @@ def compile_functions(
     return [ca.external(fn.name(), str(library)) for fn in functions]
 
 
+def generate_source(functions: Sequence[ca.Function], stem: str) -> str:
+    """The C source of ``functions`` (and everything they call), one file."""
+    cg = ca.CodeGenerator(f"{stem}.c", {"with_header": False})
+    for fn in functions:
+        cg.add(fn)
+    return cg.dump()
+
+
 def compile_library(
     functions: Sequence[ca.Function], stem: str, flags: Sequence[str] = CFLAGS, link: Sequence[Path] = ()
 ) -> Path:
     """The cached shared library of ``functions`` (compiled if missing); see :func:`compile_functions`."""
-    cg = ca.CodeGenerator(f"{stem}.c", {"with_header": False})
-    for fn in functions:
-        cg.add(fn)
-    source = cg.dump()
+    source = generate_source(functions, stem)
     cc = compiler()
     key = "\0".join([source, cc, *flags, *map(str, link), ca.__version__])
     digest = hashlib.sha256(key.encode()).hexdigest()[:20]
-    library = cache_dir() / f"{stem}_{digest}.so"
-    if not library.exists():
-        _build(source, library, cc, flags, link)
-    return library
+    name = f"{_stem(stem)}_{digest}.so"
+    library = cache.lookup(name)
+    if library is not None:
+        cache.count("hit")
+        return library
+    return compile_source(source, name, flags, link)
 
 
-def _build(source: str, library: Path, cc: str, flags: Sequence[str], link: Sequence[Path]) -> None:
+def compile_source(source: str, name: str, flags: Sequence[str] = CFLAGS, link: Sequence[Path] = ()) -> Path:
+    """Compile C ``source`` into the cache file ``name`` (``blockrc_<stem>_<digest>.so``).
+
+    The caller makes ``name`` unique for what the source computes (a content
+    hash); the compiler's flags should be part of that hash.
+    """
+    cc = compiler()
+    path = cache.entry_path(name)
     with tempfile.TemporaryDirectory(prefix="blockrc_cc_") as tmp:
         c_file = Path(tmp) / "functions.c"
         c_file.write_text(source)
-        out = Path(tmp) / library.name
+        out = Path(tmp) / path.name
         libs: list[str] = []
         for lib in link:
             libs += [str(lib), f"-Wl,-rpath,{lib.parent}"]
+        cache.count("compile")
         proc = subprocess.run(
             [cc, *flags, str(c_file), "-o", str(out), *libs, "-lm"], capture_output=True, text=True
         )
@@ -118,6 +157,9 @@ def _build(source: str, library: Path, cc: str, flags: Sequence[str], link: Sequ
                 "the C compiler failed on the generated code", found=proc.stderr.strip()[-400:],
                 hint="simulate with jit=False and report this diagram",
             )
-        partial = library.with_name(f"{library.name}.{os.getpid()}.tmp")
-        shutil.copyfile(out, partial)
-        os.replace(partial, library)
+        return cache.store(name, out)
+
+
+def _stem(stem: str) -> str:
+    clean = "".join(c if c.isalnum() or c == "_" else "_" for c in stem)
+    return clean if clean.startswith(cache.PREFIX) else cache.PREFIX + clean

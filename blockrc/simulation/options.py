@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Optional
+from typing import Optional, Sequence, Union
 
 from ..errors import ParameterError
 
@@ -42,6 +42,13 @@ class SimulationOptions:
         Maximum number of integrator steps per interval.
     jit : bool
         Generate C for the fused functions and compile it with gcc (compiled path).
+    record : sequence of str, optional
+        The signals the result keeps: exported outputs or block outputs
+        ``path.port``. Default ``None``: every signal. The whole-run path
+        (``method="rk4"``) computes only these at the recorded points (and what
+        the delay history needs), which makes long runs of large diagrams much
+        cheaper; the other paths compute every signal and keep these. Reading
+        another signal from the result raises :class:`~blockrc.errors.DiagramError`.
     """
 
     rtol: float = 1e-8
@@ -53,8 +60,18 @@ class SimulationOptions:
     max_steps: int = 100_000
     jit: bool = False
     step_s: Optional[float] = None
+    record: Optional[Union[tuple[str, ...], Sequence[str]]] = None
 
     def __post_init__(self) -> None:
+        if self.record is not None:
+            names = (self.record,) if isinstance(self.record, str) else tuple(self.record)
+            if not names or not all(isinstance(n, str) and n for n in names):
+                raise ParameterError(
+                    "record must name the signals to keep", parameter="record",
+                    expected="None (every signal) or a sequence of signal names ('y', 'plant.y')",
+                    found=repr(self.record),
+                )
+            object.__setattr__(self, "record", names)
         if self.path not in ("auto", "compiled", "interpreted"):
             raise ParameterError("unknown simulation path", expected="'auto', 'compiled' or 'interpreted'", found=repr(self.path))
         if not (self.rtol > 0 and self.atol > 0):

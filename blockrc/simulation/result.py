@@ -38,8 +38,24 @@ class SimulationResult:
         self._cache: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         self.events: list[float] = []
         self.engine = ""
+        #: Ids of the recorded signals (``SimulationOptions.record``); None: every signal.
+        self.recorded: Optional[tuple[int, ...]] = None
+        self._columns: list[slice] = layout.signal  # where each signal is in the appended arrays
+        self._width = layout.n_signals
 
     # ------------------------------------------------------------ recording
+    def compact(self, recorded: tuple[int, ...]) -> None:
+        """Keep only the signals ``recorded``: appended arrays hold just their columns, in id order."""
+        self.recorded = tuple(recorded)
+        columns = list(self.layout.signal)
+        off = 0
+        for sid in self.recorded:
+            width = self.layout.signal[sid].stop - self.layout.signal[sid].start
+            columns[sid] = slice(off, off + width)
+            off += width
+        self._columns, self._width = columns, off
+        self._cache = None
+
     def append(self, times: np.ndarray, xc: np.ndarray, signals: np.ndarray) -> None:
         self._t.append(times)
         self._x.append(xc)
@@ -57,7 +73,7 @@ class SimulationResult:
             if self._t:
                 self._cache = (np.concatenate(self._t), np.concatenate(self._x), np.concatenate(self._s))
             else:
-                self._cache = (np.zeros(0), np.zeros((0, self.layout.nx)), np.zeros((0, self.layout.n_signals)))
+                self._cache = (np.zeros(0), np.zeros((0, self.layout.nx)), np.zeros((0, self._width)))
         return self._cache
 
     # ------------------------------------------------------------ access
@@ -68,13 +84,30 @@ class SimulationResult:
 
     @property
     def names(self) -> list[str]:
-        """Names of all signals (``path.port``) and exported outputs."""
-        return [s.name for s in self.flat.signals] + list(self.flat.outputs)
+        """Names of all (recorded) signals (``path.port``) and exported outputs."""
+        kept = self._kept()
+        return [s.name for s in kept] + [n for n, sid in self.flat.outputs.items() if self._is_recorded(sid)]
+
+    def _kept(self) -> list[Any]:
+        return [s for s in self.flat.signals if self._is_recorded(s.id)]
+
+    def _is_recorded(self, sid: int) -> bool:
+        return self.recorded is None or sid in self.recorded
+
+    def _signal_id(self, name: str) -> int:
+        sid = self.flat.signal(name).id
+        if not self._is_recorded(sid):
+            raise DiagramError(
+                "the signal was not recorded", signal=name,
+                found="recorded: " + ", ".join(s.name for s in self._kept()),
+                hint="simulate with record=None (every signal) or add the signal to record=",
+            )
+        return sid
 
     def __getitem__(self, name: str) -> np.ndarray:
         """Samples of signal ``name``: array (n_samples, width)."""
-        sid = self.flat.signal(name).id
-        return self._arrays()[2][:, self.layout.signal[sid]]
+        sid = self._signal_id(name)
+        return self._arrays()[2][:, self._columns[sid]]
 
     def state(self, path: str) -> np.ndarray:
         """Continuous state samples of the leaf at ``path``: (n_samples, n_states)."""
@@ -83,8 +116,8 @@ class SimulationResult:
 
     def sample(self, name: str, times: Union[float, Sequence[float], np.ndarray]) -> np.ndarray:
         """Dense output: signal ``name`` at arbitrary ``times`` (n, width)."""
-        sid = self.flat.signal(name).id
-        sl = self.layout.signal[sid]
+        sid = self._signal_id(name)
+        sl = self._columns[sid]
         t = np.atleast_1d(np.asarray(times, dtype=float))
         starts = np.array([seg[0] for seg in self._t])
         if not len(starts):
@@ -107,7 +140,7 @@ class SimulationResult:
 
     def to_numpy(self, names: Optional[Iterable[str]] = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """``(time, {name: samples})`` for the given (default: all) signals."""
-        names = list(names) if names is not None else [s.name for s in self.flat.signals]
+        names = list(names) if names is not None else [s.name for s in self._kept()]
         return self.time, {n: self[n] for n in names}
 
     def columns(self, names: Optional[Iterable[str]] = None) -> tuple[list[str], np.ndarray]:
@@ -139,7 +172,7 @@ class SimulationResult:
             matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        names = list(names) if names is not None else [s.name for s in self.flat.signals if s.leaf >= 0][:8]
+        names = list(names) if names is not None else [s.name for s in self._kept() if s.leaf >= 0][:8]
         if ax is None:
             fig, ax = plt.subplots(figsize=(8, 4.5))
         else:

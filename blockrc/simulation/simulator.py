@@ -26,6 +26,7 @@ from .engines import CompiledEngine, InterpretedEngine
 from .evaluation import FusedSystem, NumericSystem
 from .history import HistoryTrack, fit
 from .options import SimulationOptions
+from .recording import recorded_signals
 from .result import SimulationResult
 
 #: Derived, immutable artefacts per diagram (numeric functions, fused graphs).
@@ -96,6 +97,7 @@ class Simulator:
         self._fused_events = self.fused is not None and all(leaf.block.symbolic for leaf in flat.leaves)
         self.result = SimulationResult(flat, lay)
         self.result.engine = self.engine.name
+        self.result.recorded = recorded_signals(flat, options.record)
         self._initialized = False
 
     # ------------------------------------------------------------ public
@@ -130,24 +132,13 @@ class Simulator:
             )
         raise_if_not_unrollable(self)
         run = unrolled_run(self, stop)
-        self._initialize()
-        out = run.function(self._xc, self._xdv, self._held, self._p, self._ext)
-        self._fill_unrolled(run, *(np.asarray(v) for v in out))
+        out = run.evaluate(*run.arguments(self.context))  # the run computes its own start-up
+        self._t, self._initialized = float(self.context.time), True
+        self._fill_unrolled(run, *out)
         return self.result
 
     def _fill_unrolled(self, run: Any, xs: np.ndarray, sig: np.ndarray, xc: np.ndarray, xd: np.ndarray, held: np.ndarray) -> None:
-        if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(sig))):
-            bad = np.flatnonzero(~(np.all(np.isfinite(sig), axis=0) & np.all(np.isfinite(xs), axis=0)))
-            raise NonFiniteValueError(
-                "a signal became NaN or infinite", time=f"first at t = {run.times[bad[0]]!r} s",
-                hint="simulate with method='bdf' to name the block", 
-            )
-        start = 0
-        for size in run.piece_sizes:  # one piece per interval, as recorded by the scheduler
-            cols = slice(start, start + size)
-            self.result.append(run.times[cols].copy(), xs[:, cols].T.copy(), sig[:, cols].T.copy())
-            start += size
-        self.result.events = list(run.events)
+        run.fill(self.result, xs, sig)  # one piece per interval, as recorded by the scheduler
         self._xc, self._xdv, self._held = xc.reshape(-1), xd.reshape(-1), held.reshape(-1)
         self._t = float(run.times[-1]) if run.times.size else self._t
 

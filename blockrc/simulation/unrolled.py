@@ -1,237 +1,260 @@
-"""A whole run as one compiled function: the scheduler traced with CasADi symbols.
+"""A whole run as one compiled function, planned by the scheduler and cached on disk.
 
 When every block of a diagram is symbolic, nothing in the scheduler's timing
 depends on values: the sample instants are integer ticks, and the integration
 intervals end at ticks and at delay breakpoints (piece ends plus delays). So the
-scheduler can be run once with CasADi symbols instead of numbers -- the same
-code (:class:`~blockrc.simulation.simulator.Simulator`), with the state, held
-outputs, parameters and inputs as MX symbols -- and what it computes becomes one
-function
+scheduler (:class:`~blockrc.simulation.simulator.Simulator`) runs once with the
+values left out and writes down the run's plan -- every event, interval and
+read of the delay history (:mod:`~blockrc.simulation.run_plan`). From the plan
+:mod:`~blockrc.simulation.run_builder` builds one function
 
-    run(xc0, xd0, held0, p, ext) -> (states at every recorded point,
-                                     signals at every recorded point,
+    run(xc0, xd0, p, ext) -> (states at every recorded point,
+                                     recorded signals at every recorded point,
                                      final xc, xd, held)
 
 with the events (fused event functions), the integration (classical Runge-Kutta
 steps that land on every recorded Chebyshev-Lobatto node, at most ``step_s``
-long) and the delay history (Chebyshev fits, linear maps) inside. With
-``jit=True`` the function is generated as C and compiled once (cached by hash,
-:mod:`~blockrc.simulation.codegen`); then a run makes one call and no Python runs
+long) and the delay history (Chebyshev fits) inside; alike intervals share one
+function, iterated with ``mapaccum``. With ``jit=True`` the function is
+generated as C and compiled; then a run makes one call and no Python runs
 between its start and its end. Runs of many contexts are one call of the mapped
 function (:func:`~blockrc.simulation.batch.simulate_batch`).
 
+Compile once, everywhere: the function is stored in the cache folder under the
+hash of what it is built from (:mod:`~blockrc.simulation.run_cache`), so any
+later process or Dask worker with the same diagram loads it without tracing
+and without calling the C compiler.
+
 Select it with ``SimulationOptions(method="rk4", step_s=...)``. The step is
 fixed: accuracy is set by ``step_s`` (the RK4 error scales as ``step_s**4``), not
-by ``rtol``/``atol``.
+by ``rtol``/``atol``. ``record=`` names the signals to compute (default: all).
 """
 
 from __future__ import annotations
 
-import math
 from typing import Any, Optional
 
-import casadi as ca
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import NonFiniteValueError, SimulationError
 from ..framework.diagram import Diagram
-from .codegen import compile_functions, compile_library
-from .engines import CompiledEngine
-from .history import fit_matrix
+from . import cache, run_cache
+from .codegen import compile_source, generate_source, machine_tag, optimising_flags
+from .history import unit_nodes
 from .options import SimulationOptions
+from .recording import recorded_signals
+from .result import SimulationResult
+from .run_builder import RunBuilder
+from .run_plan import PieceRef, Read, RunPlan, Unit
 from .simulator import Simulator, _cached
 
 
-#: Flags for the run's glue code (long, straight-line; optimising it costs minutes of gcc).
-GLUE_CFLAGS = ("-O0", "-fPIC", "-shared")
-
-
-class _Recorder:
-    """Collects the traced intervals (times numeric, values symbolic)."""
-
-    def __init__(self) -> None:
-        self.pieces: list[tuple[np.ndarray, Any, Any]] = []
-        self.events: list[float] = []
-
-    def append(self, times: np.ndarray, xs: Any, sig: Any) -> None:
-        self.pieces.append((times, xs, sig))
-
-    def drop_last(self) -> None:
-        times, xs, sig = self.pieces[-1]
-        if len(times) == 1:
-            self.pieces.pop()
-        else:
-            self.pieces[-1] = (times[:-1], xs[:, :-1], sig[:, :-1])
-
 
 class _Tracer(Simulator):
-    """The scheduler run on CasADi MX symbols (values in columns)."""
+    """The scheduler run once without values: it writes down the run's plan."""
 
-    def __init__(self, diagram: Diagram, options: SimulationOptions, externals: Optional[dict[Any, ca.Function]] = None) -> None:
+    def __init__(self, diagram: Diagram, options: SimulationOptions) -> None:
         super().__init__(diagram, None, options.with_(jit=False))
-        self.externals = externals or {}  # compiled versions of the inner functions, by key
-        self.made: dict[Any, ca.Function] = {}  # the inner functions this trace called
-        lay = self.layout
-        self.sym_xc = ca.MX.sym("xc0", lay.nx)
-        self.sym_xd = ca.MX.sym("xd0", lay.n_xd)
-        self.sym_held = ca.MX.sym("held0", lay.n_held)
-        self.sym_p = ca.MX.sym("p", lay.n_params)
-        self.sym_ext = ca.MX.sym("ext", lay.n_external)
-        self.rec = _Recorder()
-        self.result.events = self.rec.events  # the base class appends event times here
-        self._step = self._rk4_step()
-
-    def _inner(self, key: Any, make: Any) -> ca.Function:
-        """An inner function of the run (compiled when given in ``externals``)."""
-        if key not in self.made:
-            self.made[key] = make()
-        return self.externals.get(key, self.made[key])
+        self._unit: Optional[Unit] = None
+        self._pieces: list[int] = []
+        self.plan = RunPlan(0.0, 0.0)
+        self.result.events = self.plan.events  # the base class appends event times here
 
     def trace(self, stop: float) -> None:
         self._initialize()
-        self._xc, self._xdv, self._held = self.sym_xc, self.sym_xd, self.sym_held
-        self._p, self._ext = self.sym_p, self.sym_ext
+        plan = self.plan
+        plan.start, plan.stop = float(self._t), float(stop)
+        for s, track in enumerate(self._tracks):  # number the initial history's pieces
+            plan.initial_pieces.append([coefs for _, _, coefs in track.pieces])
+            plan.initial_bounds.append([(a, b) for a, b, _ in track.pieces])
+            track.pieces[:] = [(a, b, PieceRef(s, i)) for i, (a, b, _) in enumerate(track.pieces)]
+            self._pieces.append(len(track.pieces))
         self._run(stop)
+
+    def _open(self, t: float) -> Unit:
+        if self._unit is None:
+            self._unit = Unit(float(t), tuple(self._pieces))
+            self.plan.units.append(self._unit)
+        return self._unit
 
     # ------------------------------------------------------------ hooks of Simulator
     def _history_vector(self, ta: float, tb: float) -> Any:
-        parts = []
+        reads = []
         for slot, track in zip(self.layout.delays, self._tracks):
-            a, b, coefs = track.piece_at(0.5 * (ta + tb) - slot.spec.delay_s)
-            parts += [ca.MX(a), ca.MX(b), ca.vec(ca.MX(coefs) if isinstance(coefs, np.ndarray) else coefs)]
-        return ca.vertcat(*parts) if parts else ca.MX(0, 1)
+            a, b, ref = track.piece_at(0.5 * (ta + tb) - slot.spec.delay_s)
+            reads.append(Read(ref.slot, ref.index, float(a), float(b)))
+        return tuple(reads)
 
     def _event_values(self, t: float, hitting: frozenset[int], hist: Any) -> Any:
-        assert isinstance(self.engine, CompiledEngine)
-        engine = self.engine
-        fn = self._inner(("event", hitting), lambda: engine.event_function(hitting))
-        sig, self._xdv, self._held = fn(t, self._xc, self._xdv, self._held, hist, self._p, self._ext)
-        return sig
+        unit = self._open(t)
+        unit.hitting, unit.event_reads = frozenset(hitting), tuple(hist)
+        return unit  # the values are computed by the built function
 
     def _record_final(self, t: float, signals: Any) -> None:
-        self.rec.append(np.array([t]), self._xc, signals)
+        self._open(t).final = True
+        self._unit = None
         self._final_point = True
 
     def _interval(self, ta: float, tb: float) -> None:
-        lay = self.layout
-        hist = self._history_vector(ta, tb)
-        assert isinstance(self.engine, CompiledEngine)
-        times = ta + (tb - ta) * self.engine.nodes
-        times[-1] = tb
-        par = ca.vertcat(self._held, hist, self._p, self._ext)
-        xs = self._integrate(times, par)
-        engine = self.engine
-        signals = self._inner(("signals",), lambda: engine.signals_map)
-        sig = signals(ca.DM(times[None, :]), xs, self._held, hist, self._p, self._ext)
-        if self._final_point:
-            self.rec.drop_last()
-            self._final_point = False
-        self.rec.append(times, xs, sig)
-        self._xc = xs[:, -1]
-        self._t = tb
-        fit_k = ca.DM(fit_matrix(len(times)))
-        for slot, track in zip(lay.delays, self._tracks):
-            sid = self.flat.leaves[slot.leaf].input_signals[slot.spec.port_index]
-            rows = lay.signal[sid]
-            track.add(ta, tb, ca.mtimes(fit_k, sig[rows.start : rows.stop, :].T))
+        unit = self._open(ta)
+        unit.end, unit.interval_reads = float(tb), self._history_vector(ta, tb)
+        for s, (slot, track) in enumerate(zip(self.layout.delays, self._tracks)):
+            track.add(ta, tb, PieceRef(s, self._pieces[s]))
+            self._pieces[s] += 1
             self._add_break(tb + slot.spec.delay_s)
             track.forget_before(tb - 2 * slot.spec.delay_s)
-
-    # ------------------------------------------------------------ integration
-    def _rk4_step(self) -> ca.Function:
-        fused = self.engine.fused  # type: ignore[union-attr]
-        x, t, h = ca.SX.sym("x", self.layout.nx), ca.SX.sym("t"), ca.SX.sym("h")
-        held, hist, p, ext = fused.held, fused.hist, fused.p, fused.ext
-        par = ca.vertcat(held, hist, p, ext)
-
-        def f(tt: Any, xx: Any) -> Any:
-            return fused.ode_fn(tt, xx, held, hist, p, ext)
-
-        k1 = f(t, x)
-        k2 = f(t + h / 2, x + h / 2 * k1)
-        k3 = f(t + h / 2, x + h / 2 * k2)
-        k4 = f(t + h, x + h * k3)
-        return ca.Function("blockrc_rk4_step", [x, t, h, par], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)])
-
-    def _integrate(self, times: np.ndarray, par: Any) -> Any:
-        """States at ``times`` (columns), by RK4 steps of at most ``step_s`` between nodes."""
-        if self.layout.nx == 0:
-            return ca.MX(0, len(times))
-        step_s = float(self.options.step_s)  # type: ignore[arg-type]
-        starts, sizes, ends = [], [], []
-        for a, b in zip(times[:-1], times[1:]):
-            n = max(1, math.ceil((b - a) / step_s - 1e-9))
-            h = (b - a) / n
-            starts += [a + k * h for k in range(n)]
-            sizes += [h] * n
-            ends.append(len(starts) - 1)
-        count = len(starts)
-        steps = self._inner(("rk4", count), lambda: self._step.mapaccum(f"blockrc_rk4_{count}", count))
-        states = steps(self._xc, ca.DM(np.array(starts)[None, :]), ca.DM(np.array(sizes)[None, :]), par)
-        return ca.horzcat(self._xc, *[states[:, k] for k in ends])
+        self._t = tb
+        self._final_point = False
+        self._unit = None
 
 
 class UnrolledRun:
     """One diagram's run from ``start`` to ``stop`` as a (compiled) CasADi function.
 
+    Loaded from the cache folder when a run of the same content was made before
+    (by any process); otherwise built from the plan (counted as a ``trace`` by
+    :func:`~blockrc.simulation.cache.counters`), compiled when ``options.jit``
+    (a ``compile``) and stored.
+
     Attributes
     ----------
     function : casadi.Function
-        ``run(xc0, xd0, held0, p, ext) -> (xs, signals, xc, xd, held)``, values in
-        columns (one column per recorded point).
+        ``run(xc0, xd0, p, ext) -> (xs, signals, xc, xd, held)``, values in
+        columns (one column per recorded point); ``signals`` holds the recorded
+        rows only (:attr:`record_rows`).
     times : ndarray
         The recorded instants.
+    piece_sizes : list of int
+        Recorded points per interval (the result keeps one Chebyshev piece per interval).
     events : list of float
         The sample instants processed.
+    key : str
+        The content hash the function is stored under.
     """
 
     def __init__(self, diagram: Diagram, start: float, stop: float, options: SimulationOptions) -> None:
-        tracer = self._trace(diagram, start, stop, options, None)
-        stem = "blockrc_run_" + "".join(c if c.isalnum() else "_" for c in diagram.name)[:40]
-        inner_library = None
-        if options.jit:  # the hot inner functions at -O2, traced again as externals
-            made = list(tracer.made.items())
-            inner_library = compile_library([fn for _, fn in made], f"{stem}_inner")
-            externals = {key: ca.external(fn.name(), str(inner_library)) for key, fn in made}
-            tracer = self._trace(diagram, start, stop, options, externals)
-        pieces = tracer.rec.pieces
-        self.times = np.concatenate([p[0] for p in pieces]) if pieces else np.zeros(0)
-        #: Recorded points per interval (the result keeps one Chebyshev piece per interval)
-        self.piece_sizes = [len(p[0]) for p in pieces]
-        self.events = list(tracer.rec.events)
-        xs = ca.horzcat(*[p[1] for p in pieces]) if pieces else ca.MX(tracer.layout.nx, 0)
-        sig = ca.horzcat(*[p[2] for p in pieces]) if pieces else ca.MX(tracer.layout.n_signals, 0)
-        fn = ca.Function(
-            "blockrc_run",
-            [tracer.sym_xc, tracer.sym_xd, tracer.sym_held, tracer.sym_p, tracer.sym_ext],
-            [xs, sig, tracer._xc, tracer._xdv, tracer._held],
-            ["xc0", "xd0", "held0", "p", "ext"], ["xs", "signals", "xc", "xd", "held"],
-        )
-        if inner_library is not None:  # the glue: straight-line calls and copies, -O0 compiles fast
-            (fn,) = compile_functions([fn], stem, flags=GLUE_CFLAGS, link=[inner_library])
-        self.function = fn
-        self._maps: dict[int, ca.Function] = {}
-
-    @staticmethod
-    def _trace(
-        diagram: Diagram, start: float, stop: float, options: SimulationOptions, externals: Optional[dict[Any, ca.Function]]
-    ) -> "_Tracer":
-        tracer = _Tracer(diagram, options, externals)
+        tracer = _Tracer(diagram, options)
         tracer.context.time = start
         tracer.trace(stop)
-        return tracer
+        layout = self._layout = tracer.layout
+        self.record = recorded_signals(tracer.flat, options.record)
+        ids = range(len(tracer.flat.signals)) if self.record is None else self.record
+        self.record_rows = [r for sid in ids for r in range(layout.signal[sid].start, layout.signal[sid].stop)]
+        fused = tracer.engine.fused  # type: ignore[union-attr]
+        self._flags = optimising_flags() if options.jit else ()
+        shape = {"nodes": options.nodes, "step_s": options.step_s, "max_interval_s": options.max_interval_s,
+                 "jit": bool(options.jit), "cflags": list(self._flags),
+                 "machine": machine_tag() if "-march=native" in self._flags else None}
+        self.key = run_cache.run_key(fused, layout, tracer.plan, shape, self.record)
+        loaded = _LOADED.get(self.key) or run_cache.load(self.key, bool(options.jit))
+        if loaded is None:
+            loaded = self._make(tracer, fused, options)
+        _LOADED[self.key] = loaded
+        self.function = loaded.function
+        self.times = loaded.times
+        self.piece_sizes = list(loaded.piece_sizes)
+        self.events = list(loaded.events)
+        self._maps: dict[int, Any] = {}
 
-    def mapped(self, n: int) -> ca.Function:
+    def _make(self, tracer: _Tracer, fused: Any, options: SimulationOptions) -> run_cache.RunArtefacts:
+        plan = tracer.plan
+        cache.count("trace")
+        fn = RunBuilder(fused, tracer.layout, plan, float(options.step_s), self.record).build()  # type: ignore[arg-type]
+        nodes = unit_nodes(tracer.layout.nodes)
+        times_per_unit = [u.times(nodes) for u in plan.units]
+        times = np.concatenate(times_per_unit) if times_per_unit else np.zeros(0)
+        sizes = [len(t) for t in times_per_unit]
+        library = None
+        if options.jit:
+            name = run_cache.library_name(self.key)
+            library = compile_source(generate_source([fn], name[:-3]), name, self._flags)
+            import casadi as ca
+
+            fn = ca.external(run_cache.FUNCTION_NAME, str(library))
+        run_cache.save(self.key, fn, times, sizes, plan.events, library)
+        return run_cache.RunArtefacts(fn, times, tuple(sizes), tuple(plan.events))
+
+    def arguments(self, context: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The run function's inputs ``(xc0, xd0, p, ext)`` from a context of the diagram."""
+        lay = self._layout
+        xc = np.concatenate([np.asarray(x, float).reshape(-1) for x in context._xc]) if lay.nx else np.zeros(0)
+        xd = np.concatenate([np.asarray(x, float).reshape(-1) for x in context._xd]) if lay.n_xd else np.zeros(0)
+        p = np.concatenate([lay.pack_params(i, params) for i, params in enumerate(context._params)]) \
+            if lay.n_params else np.zeros(0)
+        ext = np.zeros(lay.n_external)
+        for name, sl in lay.external.items():
+            ext[sl] = context.fixed_input(name)
+        return xc, xd, p, ext
+
+    def mapped(self, n: int) -> Any:
         """The run function mapped over ``n`` runs (values stacked as columns)."""
         if n not in self._maps:
             self._maps[n] = self.function.map(n)
         return self._maps[n]
 
+    def evaluate(self, *inputs: np.ndarray) -> list[np.ndarray]:
+        """Call the run function (``mapped(n)`` when the inputs have ``n`` columns); dense numpy outputs.
+
+        Goes through CasADi's function buffer: the compiled code reads the
+        inputs and writes the outputs in place, without converting matrices.
+        """
+        n = inputs[0].shape[1] if inputs[0].ndim == 2 else 1
+        fn = self.function if n == 1 and inputs[0].ndim == 1 else self.mapped(n)
+        return call_in_place(fn, inputs)
+
+    def fill(self, result: SimulationResult, xs: np.ndarray, sig: np.ndarray) -> None:
+        """Append one run's outputs to ``result``, one piece per interval.
+
+        Raises :class:`~blockrc.errors.NonFiniteValueError` at the first recorded
+        point where a state or recorded signal is NaN or infinite.
+        """
+        finite = np.all(np.isfinite(sig), axis=0) & np.all(np.isfinite(xs), axis=0)
+        if not np.all(finite):
+            bad = np.flatnonzero(~finite)
+            raise NonFiniteValueError(
+                "a signal became NaN or infinite", time=f"first at t = {self.times[bad[0]]!r} s",
+                hint="simulate with method='bdf' to name the block",
+            )
+        if self.record is not None:
+            result.compact(self.record)  # the result holds the recorded columns only
+        signals, states = sig.T, xs.T
+        start = 0
+        for size in self.piece_sizes:
+            result.append(self.times[start : start + size], states[start : start + size], signals[start : start + size])
+            start += size
+        result.events = list(self.events)
+
+
+def call_in_place(fn: Any, inputs: Any) -> list[np.ndarray]:
+    """Evaluate the CasADi function ``fn`` on numpy ``inputs`` into new dense numpy outputs (column-major)."""
+    buffer, run = fn.buffer()
+    keep = []
+    for i, value in enumerate(inputs):
+        flat = np.ascontiguousarray(np.asarray(value, dtype=float).reshape(-1, order="F"))
+        if flat.size != fn.nnz_in(i):
+            raise SimulationError("a whole-run input has the wrong size", parameter=fn.name_in(i),
+                                  expected=fn.nnz_in(i), found=flat.size)
+        keep.append(flat)
+        buffer.set_arg(i, memoryview(flat))
+    outputs = []
+    for i in range(fn.n_out()):
+        flat = np.empty(fn.nnz_out(i))
+        buffer.set_res(i, memoryview(flat))
+        outputs.append(flat.reshape(fn.size_out(i), order="F"))
+    run()
+    if buffer.ret():
+        raise SimulationError("the compiled run failed", found=f"return code {buffer.ret()}")
+    return outputs
+
+
+#: Runs loaded in this process, by key (diagrams of equal content share them).
+_LOADED: dict[str, run_cache.RunArtefacts] = {}
+
 
 def unrolled_run(sim: Simulator, stop: float) -> UnrolledRun:
     """The (cached) unrolled run of ``sim``'s diagram over ``[sim.time, stop]``."""
     o = sim.options
-    key = ("unrolled", float(sim.context.time), float(stop), o.nodes, o.step_s, o.max_interval_s, o.jit)
+    key = ("unrolled", float(sim.context.time), float(stop), o.nodes, o.step_s, o.max_interval_s, o.jit, o.record)
     return _cached(sim.diagram, key, lambda: UnrolledRun(sim.diagram, float(sim.context.time), float(stop), o))
 
 
@@ -243,3 +266,6 @@ def raise_if_not_unrollable(sim: Simulator) -> None:
             "method='rk4' compiles the whole run and needs every block to be symbolic",
             found=f"non-symbolic blocks: {bad[:5]}", hint="use method='bdf' (CVODES) or the interpreted path",
         )
+
+
+__all__ = ["UnrolledRun", "unrolled_run", "raise_if_not_unrollable", "call_in_place"]
