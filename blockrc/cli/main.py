@@ -39,6 +39,7 @@ COMMANDS: dict[str, str] = {
     "paper": "blockrc.cli.paper",
     "sweep": "blockrc.cli.sweep",
     "bench": "blockrc.cli.bench",
+    "cache": "blockrc.cli.cache",
     "analyze": "blockrc.cli.analyze",
     "report": "blockrc.cli.report",
 }

@@ -1,10 +1,12 @@
 """``blockrc simulate MODEL.py``: run a model file, summarise, write CSV and a plot.
 
-Writes ``results.csv`` (time, the exported outputs, then every block output
-``path.port``) and ``plot.png`` (the selected signals) into ``--out`` (default
-``results/<model stem>/``), and prints a summary: blocks, sample times, engine,
-wall time and the final values of the selected signals (``--signals``, else the
-model's ``SIGNALS``, else its exported outputs, else the first block outputs).
+Writes ``results.csv`` (time, then the recorded signals: by default the exported
+outputs, then every block output ``path.port``) and ``plot.png`` (the selected
+signals) into ``--out`` (default ``results/<model stem>/``), and prints a
+summary: blocks, sample times, engine, the time of each step (import, build,
+compile, run, writing) adding up to the command's wall time, and the final
+values of the selected signals (``--signals``, else the model's ``SIGNALS``,
+else its exported outputs, else the first block outputs).
 """
 
 from __future__ import annotations
@@ -25,8 +27,10 @@ from ..errors import DiagramError
 from ..framework.diagram import Diagram
 from ..framework.flat import FlatSystem
 from ..simulation import SimulationOptions, SimulationResult, Simulator
+from ..simulation.recording import default_record
 from .errors import CommandLineError
 from .model_file import ModelFile, load_model, parse_model_options
+from .timing import format_steps, process_elapsed_s
 
 HELP = "simulate a model file; print a summary, write results.csv and plot.png"
 MODEL_OPTIONS = True
@@ -56,6 +60,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--atol", type=float, metavar="A", help="absolute tolerance (default %(default)s)",
                         default=SimulationOptions.atol)
     parser.add_argument(
+        "--method", metavar="NAME",
+        help="integrator: bdf or adams (CVODES, the default bdf), rk4 (the whole run compiled, fixed step "
+        "--step-s), or a solve_ivp method on the interpreted path",
+    )
+    parser.add_argument("--step-s", type=float, metavar="S", help="largest step of --method rk4 [s]")
+    parser.add_argument("--jit", action="store_true", help="generate C and compile it with gcc (compiled path)")
+    parser.add_argument(
+        "--record", metavar="all|signals|A,B", default=None,
+        help="signals kept (and written to results.csv): all, signals (the exported outputs and the selected "
+        "signals) or a list (default: all, with --method rk4: signals)",
+    )
+    parser.add_argument(
         "--signals", metavar="A,B", type=_comma_list,
         help="signals to print and plot: exported outputs or 'path.port' (default: the model's SIGNALS, "
         "else the exported outputs)",
@@ -72,7 +88,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 @dataclass(frozen=True)
 class Run:
-    """What one ``blockrc simulate`` did (input to :func:`summary`)."""
+    """What one ``blockrc simulate`` did (input to :func:`summary`).
+
+    ``steps_s`` holds the wall time of each step [s]: ``import`` (from the
+    start of the process: Python, blockrc and the command line), ``build``
+    (loading the model file and building the diagram), ``compile`` (the
+    simulator: per-block and fused functions, the CVODES integrator or the
+    whole-run function, generated C), ``run`` and ``writing`` (CSV and plot).
+    ``total_s`` is the time since the process started, when the summary is made.
+    """
 
     model: ModelFile
     build_options: dict[str, Any]
@@ -81,35 +105,63 @@ class Run:
     result: SimulationResult
     signals: tuple[str, ...]
     stop_time: float
-    set_up_s: float
-    wall_s: float
+    steps_s: dict[str, float]
+    total_s: float
 
 
 def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     """Run ``blockrc simulate``; returns the exit code."""
+    steps = {"import": process_elapsed_s()}
+    clock = time.perf_counter()
     model = load_model(args.model)
     build_options = parse_model_options(model_options, model)
     diagram = model.build(build_options)
     stop_time = _stop_time(args.stop_time, model)
     signals = _selected_signals(args.signals, model, diagram)
-    options = SimulationOptions(path=args.path, rtol=args.rtol, atol=args.atol)
-    show_progress = args.progress if args.progress is not None else sys.stderr.isatty()
+    options = _options(args, diagram, signals)
+    show_progress = (args.progress if args.progress is not None else sys.stderr.isatty()) and options.method != "rk4"
+    clock = _lap(steps, "build", clock)
 
-    started = time.perf_counter()
     simulator = Simulator(diagram, options=options)
-    set_up = time.perf_counter() - started
+    if options.method == "rk4":  # the whole run is traced and compiled (or loaded) before it runs
+        from ..simulation.unrolled import raise_if_not_unrollable, unrolled_run
+
+        raise_if_not_unrollable(simulator)
+        unrolled_run(simulator, stop_time)
+    clock = _lap(steps, "compile", clock)
     result = advance(simulator, stop_time, show_progress)
-    wall = time.perf_counter() - started
+    clock = _lap(steps, "run", clock)
 
     out = args.out if args.out is not None else Path("results") / model.stem
-    csv_path = result.to_csv(out / "results.csv", _csv_columns(diagram.flat))
+    csv_path = result.to_csv(out / "results.csv", _csv_columns(diagram.flat, result))
     plot_path = out / "plot.png"
     result.plot(list(signals), path=plot_path)
+    _lap(steps, "writing", clock)
 
-    print(summary(Run(model, build_options, diagram, options, result, signals, stop_time, set_up, wall)))
+    print(summary(Run(model, build_options, diagram, options, result, signals, stop_time, steps, process_elapsed_s())))
     print(f"wrote     {csv_path}")
     print(f"wrote     {plot_path}")
     return 0
+
+
+def _lap(steps: dict[str, float], name: str, since: float) -> float:
+    now = time.perf_counter()
+    steps[name] = now - since
+    return now
+
+
+def _options(args: argparse.Namespace, diagram: Diagram, signals: tuple[str, ...]) -> SimulationOptions:
+    values: dict[str, Any] = {"path": args.path, "rtol": args.rtol, "atol": args.atol, "jit": args.jit}
+    if args.method:
+        values["method"] = args.method
+    if args.step_s is not None:
+        values["step_s"] = args.step_s
+    record = args.record or ("signals" if args.method == "rk4" else "all")
+    if record == "signals":
+        values["record"] = default_record(diagram.flat, signals)
+    elif record != "all":
+        values["record"] = tuple(_comma_list(record))
+    return SimulationOptions(**values)
 
 
 def advance(simulator: Simulator, stop_time: float, show_progress: bool) -> SimulationResult:
@@ -141,10 +193,10 @@ def summary(run: Run) -> str:
         f"model     {run.model.path} (diagram {run.diagram.name!r}" + (f", build({built}))" if built else ")"),
         f"blocks    {_plural(len(flat.leaves), 'leaf block')} in {_plural(_count_subsystems(run.diagram), 'subsystem')}",
         f"timing    {_timing_summary(flat)}",
-        f"engine    {result.engine} (rtol {run.options.rtol:g}, atol {run.options.atol:g})",
+        f"engine    {result.engine} ({_integrator(run.options)})",
         f"run       {result.time[0]:g} .. {run.stop_time:g} s: {len(result.time)} samples, "
         f"{len(result.events)} sample instants",
-        f"wall time {run.wall_s:.3f} s (set-up {run.set_up_s:.3f} s, run {run.wall_s - run.set_up_s:.3f} s)",
+        f"wall time {run.total_s:.3f} s since the command started ({format_steps(run.steps_s)})",
     ]
     if run.signals:
         lines.append(f"final values at t = {result.time[-1]:g} s:")
@@ -187,8 +239,17 @@ def _selected_signals(given: Optional[list[str]], model: ModelFile, diagram: Dia
     return tuple(names)
 
 
-def _csv_columns(flat: FlatSystem) -> list[str]:
-    return list(flat.outputs) + [s.name for s in flat.signals]
+def _csv_columns(flat: FlatSystem, result: SimulationResult) -> list[str]:
+    kept = set(result.names)
+    return [n for n in list(flat.outputs) + [s.name for s in flat.signals] if n in kept]
+
+
+def _integrator(options: SimulationOptions) -> str:
+    jit = ", C" if options.jit else ""
+    if options.method == "rk4":
+        return f"whole run compiled, RK4 step {options.step_s:g} s{jit}"
+    method = f"{options.method}, " if options.method else ""
+    return f"{method}rtol {options.rtol:g}, atol {options.atol:g}{jit}"
 
 
 def _plural(n: int, noun: str) -> str:

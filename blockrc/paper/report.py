@@ -91,8 +91,7 @@ def write_report(
         f"tau = {case.period_s:g} s, FIR r = {case.fir_r}, Kp = {case.kp:g}, RC fed from cycle {case.rc_on_cycle}, "
         f"{case.cycles} cycles, the last one measured. Errors are those of the case file: *max error* = max over the "
         "last cycle and both joints of |q*(t) - q(t)| with q* the exact interpolating spline; *via-point error* = max "
-        "over the via-points of the last cycle of |q*_k - q(kT)|. Integrator: CVODES, "
-        f"rtol {options.rtol:g}, atol {options.atol:g}.",
+        f"over the via-points of the last cycle of |q*_k - q(kT)|. Integrator: {integrator_text(options)}.",
         "",
         "## Summary (worst over the seeds)",
         "",
@@ -127,6 +126,11 @@ def write_report(
         lines += _sweep_tables(results.sweep)
     else:
         lines.append("Skipped (`--quick`). Run `blockrc paper` without `--quick` for the Fig. 9 grid.")
+    if results.comparison is not None:
+        c = results.comparison
+        lines += ["", "## Against the reference path", "",
+                  f"Every case and sweep cell also ran on the reference path; {c.format()}. "
+                  f"Largest difference at {c.worst}."]
     lines += ["", "## Figures", ""]
     for role, caption in FIGURE_CAPTIONS.items():
         if role in results.files:
@@ -135,6 +139,15 @@ def write_report(
     lines += [f"| {step} | {s:.1f} |" for step, s in results.timings_s.items()]
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def integrator_text(options: SimulationOptions) -> str:
+    """How the runs were integrated, in words."""
+    if options.method == "rk4":
+        compiled = "compiled to C" if options.jit else "on CasADi's virtual machine"
+        return (f"classical Runge-Kutta (RK4), fixed steps of at most {options.step_s:g} s, the whole run "
+                f"{compiled}")
+    return f"CVODES, rtol {options.rtol:g}, atol {options.atol:g}"
 
 
 def _sweep_tables(sweep: Sequence[dict[str, Any]]) -> list[str]:

@@ -10,7 +10,10 @@
 4. ``results.json``, the PNG figures and ``report.md`` in the output folder.
 
 The runs of steps 1 and 3 go through a pluggable ``runner`` (see
-:func:`blockrc.paper.sweep.run_cells`).
+:func:`blockrc.paper.sweep.run_cells`); step 2 runs here with ``options``.
+``blockrc paper`` passes the whole-run compiled path
+(:data:`~blockrc.paper.runs.FAST_OPTIONS`) and a Dask runner; ``--reference``
+the CVODES path (:data:`~blockrc.paper.runs.PAPER_OPTIONS`, the default here).
 """
 
 from __future__ import annotations
@@ -23,7 +26,9 @@ from typing import Any, Optional, Sequence
 
 from . import figures
 from .case import PaperCase
+from .compare import PathComparison, compare_rows
 from .report import write_report
+from ..simulation import SimulationOptions
 from .runs import PAPER_OPTIONS, run_case
 from .sweep import Runner, aggregate_sweep, fig9_cells, run_cells, sequential_runner
 
@@ -54,12 +59,18 @@ class PaperResults:
         Everything written, by role (``results``, ``report``, ``fig5``, ...).
     timings_s : dict of str to float
         Wall time of each step [s].
+    sweep_rows : list of dict
+        Every run of the sweep (before the maximum over the draws); not in results.json.
+    comparison : PathComparison, optional
+        The cases and sweep cells against the ``reference`` runner, when one was given.
     """
 
     cases: list[dict[str, Any]]
     sweep: list[dict[str, Any]]
     files: dict[str, Path] = field(default_factory=dict)
     timings_s: dict[str, float] = field(default_factory=dict)
+    sweep_rows: list[dict[str, Any]] = field(default_factory=list)
+    comparison: Optional[PathComparison] = None
 
     def to_json(self) -> dict[str, Any]:
         """The content of results.json."""
@@ -74,12 +85,15 @@ def case_cells(case: PaperCase, gammas: Sequence[float] = CASE_GAMMAS, seeds: Se
     ]
 
 
-def figure_traces(case: PaperCase) -> dict[tuple[str, float], figures.Trace]:
-    """The runs of Fig. 5-8, kept whole and sampled: ``(scheme, gamma) -> Trace``."""
+def figure_traces(case: PaperCase, options: Optional[SimulationOptions] = None) -> dict[tuple[str, float], figures.Trace]:
+    """The runs of Fig. 5-8, kept whole and sampled: ``(scheme, gamma) -> Trace``.
+
+    ``options`` default to :data:`~blockrc.paper.runs.PAPER_OPTIONS`; the traces need only ``q``.
+    """
     traces = {}
     for gamma in FIGURE_GAMMAS:
         for scheme in ("pid", "rc"):
-            _, result = run_case(case, scheme, gamma, FIGURE_SEED, keep_result=True)
+            _, result = run_case(case, scheme, gamma, FIGURE_SEED, options=options, keep_result=True)
             traces[(scheme, gamma)] = figures.Trace.from_result(result, case, scheme, gamma, FIGURE_SEED)
     return traces
 
@@ -92,6 +106,8 @@ def reproduce(
     progress: bool = True,
     gammas: Sequence[float] = CASE_GAMMAS,
     seeds: Sequence[int] = CASE_SEEDS,
+    options: Optional[SimulationOptions] = None,
+    reference: Optional[Runner] = None,
 ) -> PaperResults:
     """Reproduce the paper's results into ``out``.
 
@@ -111,6 +127,13 @@ def reproduce(
     gammas, seeds : sequence
         The table of cases (default: the issue's gamma 0, 0.1, 0.5 and seeds 0-4).
         The sweep's grid is the case's (``sweep_gamma``, ``sweep_T``, ``sweep_draws``).
+    options : SimulationOptions, optional
+        Simulation options of the figure runs and of the default runner;
+        default :data:`~blockrc.paper.runs.PAPER_OPTIONS` (CVODES). A given
+        ``runner`` brings its own.
+    reference : callable, optional
+        A second runner (e.g. the CVODES path): every case and sweep cell is run
+        through it too, and :attr:`PaperResults.comparison` compares the two.
 
     Returns
     -------
@@ -122,7 +145,7 @@ def reproduce(
     timings: dict[str, float] = {}
 
     def run(cells: list[dict[str, Any]], desc: str) -> list[dict[str, Any]]:
-        chosen = runner or (lambda c: sequential_runner(c, case, progress=progress, desc=desc))
+        chosen = runner or (lambda c: sequential_runner(c, case, progress=progress, options=options, desc=desc))
         return run_cells(cells, chosen)
 
     started = time.perf_counter()
@@ -131,24 +154,30 @@ def reproduce(
     timings["cases"] = time.perf_counter() - started
 
     started = time.perf_counter()
-    traces = figure_traces(case)
+    traces = figure_traces(case, options)
     timings["figure runs"] = time.perf_counter() - started
 
     sweep: list[dict[str, Any]] = []
+    sweep_rows: list[dict[str, Any]] = []
     if not quick:
         started = time.perf_counter()
         sweep_rows = run(fig9_cells(case), "Fig. 9 sweep")
         sweep = [{k: row[k] for k in SWEEP_KEYS} for row in aggregate_sweep(sweep_rows)]
         timings["sweep"] = time.perf_counter() - started
 
-    results = PaperResults(cases, sweep, timings_s=timings)
+    results = PaperResults(cases, sweep, timings_s=timings, sweep_rows=sweep_rows)
+    if reference is not None:
+        started = time.perf_counter()
+        cells = case_cells(case, gammas, seeds) + (fig9_cells(case) if not quick else [])
+        results.comparison = compare_rows(rows + sweep_rows, run_cells(cells, reference))
+        timings["reference runs"] = time.perf_counter() - started
     started = time.perf_counter()
     results.files.update(_write_figures(out, case, traces, rows, sweep))
     results_path = out / "results.json"
     results_path.write_text(json.dumps(results.to_json(), indent=1) + "\n")
     results.files["results"] = results_path
     timings["figures"] = time.perf_counter() - started
-    results.files["report"] = write_report(out / "report.md", results, case, quick, PAPER_OPTIONS)
+    results.files["report"] = write_report(out / "report.md", results, case, quick, options or PAPER_OPTIONS)
     return results
 
 

@@ -13,7 +13,8 @@ Location: ``$BLOCKRC_CACHE_DIR`` if set, else the platform's user cache folder
 Entries are files ``blockrc_<stem>_<digest>.<ext>``; the files of one digest
 form one entry (a library and its metadata) and are evicted together. Writes are
 atomic (a temporary name, then :func:`os.replace`), so processes that make the
-same entry at once are safe. Every use marks the entry's files as used
+same entry at once are safe; :func:`lock` lets them take turns, so that an
+entry is made once per machine. Every use marks the entry's files as used
 (access time); when the folder grows past the size cap
 (``$BLOCKRC_CACHE_MAX_MB``, default :data:`DEFAULT_MAX_BYTES`), the least
 recently used entries are removed first.
@@ -25,13 +26,14 @@ the C compiler, a ``hit`` an artefact loaded from the folder.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import time
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional, Union
+from typing import Iterator, Optional, Union
 
 from ..errors import ParameterError
 
@@ -109,6 +111,29 @@ def store(name: str, data: Union[bytes, Path]) -> Path:
     os.replace(partial, path)
     evict(keep=_group(name))
     return path
+
+
+@contextlib.contextmanager
+def lock(name: str) -> Iterator[None]:
+    """Hold the machine-wide lock ``name`` (a file under ``locks/`` in the cache folder).
+
+    Processes that would make the same entry take it in turn: the first makes
+    it, the others then find it. Where file locks are not available the block
+    runs unlocked (entries are still written atomically).
+    """
+    folder = cache_dir() / "locks"
+    folder.mkdir(exist_ok=True)
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows
+        yield
+        return
+    with open(folder / f"{name}.lock", "a") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
 def count(event: str, n: int = 1) -> None:

@@ -119,23 +119,27 @@ class SimulationResult:
         sid = self._signal_id(name)
         sl = self._columns[sid]
         t = np.atleast_1d(np.asarray(times, dtype=float))
-        starts = np.array([seg[0] for seg in self._t])
-        if not len(starts):
+        if not self._t:
             raise DiagramError("the result is empty")
-        out = np.empty((t.size, sl.stop - sl.start))
+        starts = np.array([seg[0] for seg in self._t])
+        ends = np.array([seg[-1] for seg in self._t])
+        firsts = np.array([seg[0, sl] for seg in self._s])
+        lasts = np.array([seg[-1, sl] for seg in self._s])
         idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
-        for i in np.unique(idx):
+        point = ends[idx] <= starts[idx]  # a piece of one instant gives its value
+        at_start = (t == starts[idx]) & ~point  # exact at the recorded ends
+        at_end = (t == ends[idx]) | point
+        out = np.empty((t.size, sl.stop - sl.start))
+        inner = ~(at_start | at_end)
+        for i in np.unique(idx[inner]):
             seg_t, seg_s = self._t[i], self._s[i][:, sl]
-            mask = idx == i
-            if seg_t[-1] > seg_t[0]:
-                values = evaluate(seg_t[0], seg_t[-1], fit(seg_s), t[mask]).reshape(-1, seg_s.shape[1])
-                flat_cols = np.ptp(seg_s, axis=0) == 0  # held signals stay exact
-                values[:, flat_cols] = seg_s[0, flat_cols]
-                out[mask] = values
-                out[mask & (t == seg_t[0])] = seg_s[0]  # exact at the recorded ends
-                out[mask & (t == seg_t[-1])] = seg_s[-1]
-            else:
-                out[mask] = seg_s[-1]
+            mask = inner & (idx == i)
+            values = evaluate(seg_t[0], seg_t[-1], fit(seg_s), t[mask]).reshape(-1, seg_s.shape[1])
+            flat_cols = np.ptp(seg_s, axis=0) == 0  # held signals stay exact
+            values[:, flat_cols] = seg_s[0, flat_cols]
+            out[mask] = values
+        out[at_start] = firsts[idx[at_start]]
+        out[at_end] = lasts[idx[at_end]]
         return out
 
     def to_numpy(self, names: Optional[Iterable[str]] = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:

@@ -146,9 +146,11 @@ class UnrolledRun:
                  "jit": bool(options.jit), "cflags": list(self._flags),
                  "machine": machine_tag() if "-march=native" in self._flags else None}
         self.key = run_cache.run_key(fused, layout, tracer.plan, shape, self.record)
-        loaded = _LOADED.get(self.key) or run_cache.load(self.key, bool(options.jit))
+        jit = bool(options.jit)
+        loaded = _LOADED.get(self.key) or run_cache.load(self.key, jit)
         if loaded is None:
-            loaded = self._make(tracer, fused, options)
+            with cache.lock(f"run_{self.key}"):  # another process may be making it: wait, then load it
+                loaded = run_cache.load(self.key, jit) or self._make(tracer, fused, options)
         _LOADED[self.key] = loaded
         self.function = loaded.function
         self.times = loaded.times

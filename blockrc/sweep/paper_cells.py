@@ -22,7 +22,7 @@ from typing import Any, Hashable, Optional, Sequence
 from ..errors import ParameterError
 from ..framework.context import Context
 from ..paper import PaperCase
-from ..paper.metrics import measure
+from ..paper.metrics import measure, reference_spline
 from ..paper import runs as paper_runs
 from ..paper.runs import CaseRun, build_scheme
 from ..robots.blocks import InverseDynamicsController
@@ -163,7 +163,7 @@ class PaperTarget(SweepTarget):
         if len(controllers) != 1:
             raise ParameterError("the scheme must have exactly one inverse-dynamics controller",
                                  block=diagram.name, found=controllers)
-        return Prepared(diagram, case=case, controller=controllers[0])
+        return Prepared(diagram, case=case, controller=controllers[0], reference=reference_spline(case))
 
     def context_for(self, prepared: Any, cell: Cell) -> Context:
         model = prepared.case.plant.with_uncertainty(cell["gamma"], int(cell["seed"]))
@@ -177,6 +177,6 @@ class PaperTarget(SweepTarget):
 
     def measure(self, prepared: Any, cell: Cell, result: SimulationResult) -> dict[str, Any]:
         run = CaseRun(cell["scheme"], cell["gamma"], int(cell["seed"]), prepared.case.knot_span_s,
-                      measure(result, prepared.case))
+                      measure(result, prepared.case, reference=prepared.reference))
         row = run.to_dict()
         return {k: v for k, v in row.items() if k not in ("scheme", "gamma", "seed", "T")}
