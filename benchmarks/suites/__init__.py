@@ -2,7 +2,8 @@
 
 ``paper`` (the main table), ``build`` (build + compile, cold and warm),
 ``chain`` (scaling with the number of blocks), ``profile`` (cProfile of the
-blockrc run).  Each module defines ``HELP`` and ``run(args) -> dict``.
+blockrc run), ``commands`` (``blockrc paper``, ``sweep`` and ``simulate`` end to
+end in fresh processes).  Each module defines ``HELP`` and ``run(args) -> dict``.
 """
 
-SUITES = ("paper", "build", "chain", "profile")
+SUITES = ("paper", "build", "chain", "profile", "commands")

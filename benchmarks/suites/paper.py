@@ -10,7 +10,6 @@ run takes long gets fewer timed runs (never fewer than 3), and says so.
 from __future__ import annotations
 
 import json
-import platform
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +18,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 from tqdm import tqdm
 
+from ..machine import describe, format_machine, load_average
 from ..paper_rc import RcRun, comparison_grid, paper_rc_run
 from ..rows import Prepared
 from ..timing import repeat, time_call
@@ -36,8 +36,9 @@ FLOOR = "floor"
 #: blockrc options of the second blockrc row: the loosest that meet 1e-8 on this case
 #: (at the default rtol 1e-8 / atol 1e-10 blockrc's CVODES-BDF error is ~2e-7).
 BLOCKRC_TIGHT = {"rtol": 1e-9, "atol": 1e-11}
-#: blockrc's whole-run compiled path: RK4 at a fixed step, generated C (compiled once, cached).
-BLOCKRC_UNROLLED = {"method": "rk4", "step_s": 4e-3, "jit": True}
+#: blockrc's whole-run compiled path: RK4 at a fixed step, generated C (compiled once, cached), recording q
+#: (what every row computes).
+BLOCKRC_UNROLLED = {"method": "rk4", "step_s": 4e-3, "jit": True, "record": ("q",)}
 
 
 @dataclass
@@ -121,7 +122,7 @@ def _pathsim(run: RcRun, grid: np.ndarray) -> Prepared:
 
 ROWS: tuple[RowSpec, ...] = (
     RowSpec(FLOOR, "CasADi RK4 -> C -O3 (floor)", _floor),
-    RowSpec("blockrc", "blockrc whole run compiled (rk4, step 4 ms, C)", _blockrc_unrolled),
+    RowSpec("blockrc", "blockrc whole run compiled (rk4, 4 ms, C, q)", _blockrc_unrolled),
     RowSpec("blockrc-cvodes", "blockrc CVODES (rtol 1e-9, atol 1e-11)", _blockrc_tight),
     RowSpec("blockrc-first", "blockrc build + first simulate (CVODES 1e-9)", _blockrc_first),
     RowSpec("scipy", "scipy solve_ivp DOP853 (one RHS)", _scipy),
@@ -186,7 +187,8 @@ def run_rows(specs: list[RowSpec], repeats: int, progress: bool = True) -> tuple
     return results, ref_info
 
 
-def to_json(results: list[RowResult], ref_info: dict[str, Any], repeats: int) -> dict[str, Any]:
+def to_json(results: list[RowResult], ref_info: dict[str, Any], repeats: int,
+            load_before: Optional[list[float]] = None) -> dict[str, Any]:
     """The JSON document: ``{"rows": [{"name", "median_s", "max_error", "ratio_to_floor", ...}], ...}``."""
     floor = next((r for r in results if r.key == FLOOR), None)
     rows = []
@@ -210,8 +212,7 @@ def to_json(results: list[RowResult], ref_info: dict[str, Any], repeats: int) ->
         "reference": ref_info,
         "targets": targets(results),
         "repeats": repeats,
-        "machine": {"python": platform.python_version(), "platform": platform.platform(),
-                    "processor": platform.processor() or platform.machine()},
+        "machine": describe(load_before if load_before is not None else load_average()),
         "created": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
 
@@ -243,7 +244,7 @@ def format_table(doc: dict[str, Any]) -> str:
 
 def format_report(doc: dict[str, Any]) -> str:
     """Table, notes, reference and targets."""
-    out = [format_table(doc), ""]
+    out = [format_table(doc), "", format_machine(doc["machine"])]
     ref = doc["reference"]
     out.append(f"reference: {ref['method']}; {ref['grid']}; blockrc at rtol 1e-12 differs from it by "
                f"{ref['blockrc_rtol_1e-12_vs_reference']:.2e} rad")
@@ -287,8 +288,9 @@ def select_rows(keys: Optional[str]) -> list[RowSpec]:
 def run(args: Any) -> dict[str, Any]:
     """Run the table, print it, write the JSON; returns the document."""
     specs = select_rows(args.rows)
+    load_before = load_average()
     results, ref_info = run_rows(specs, args.repeats, progress=not args.no_progress)
-    doc = to_json(results, ref_info, args.repeats)
+    doc = to_json(results, ref_info, args.repeats, load_before)
     path = args.json or (args.results_dir / "latest.json")
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(doc, indent=2) + "\n")
