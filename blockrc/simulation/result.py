@@ -131,16 +131,35 @@ class SimulationResult:
         at_end = (t == ends[idx]) | point
         out = np.empty((t.size, sl.stop - sl.start))
         inner = ~(at_start | at_end)
-        for i in np.unique(idx[inner]):
-            seg_t, seg_s = self._t[i], self._s[i][:, sl]
-            mask = inner & (idx == i)
-            values = evaluate(seg_t[0], seg_t[-1], fit(seg_s), t[mask]).reshape(-1, seg_s.shape[1])
-            flat_cols = np.ptp(seg_s, axis=0) == 0  # held signals stay exact
-            values[:, flat_cols] = seg_s[0, flat_cols]
-            out[mask] = values
+        for size in {len(self._t[i]) for i in np.unique(idx[inner])}:  # pieces with ``size`` samples
+            mask = inner & (np.array([len(seg) for seg in self._t])[idx] == size)
+            out[mask] = self._interpolate(sl, idx[mask], t[mask])
         out[at_start] = firsts[idx[at_start]]
         out[at_end] = lasts[idx[at_end]]
         return out
+
+    def _interpolate(self, sl: slice, pieces: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Signal columns ``sl`` at times ``t`` inside ``pieces`` (all of one size), by their Chebyshev series.
+
+        The same arithmetic as :func:`~blockrc.simulation.history.evaluate` (Clenshaw, as
+        ``numpy.polynomial.chebyshev.chebval``), for all times at once.
+        """
+        used, where = np.unique(pieces, return_inverse=True)
+        coefs = np.array([fit(self._s[i][:, sl]) for i in used])[where]  # times x nodes x width
+        a = np.array([self._t[i][0] for i in used])[where][:, None]
+        b = np.array([self._t[i][-1] for i in used])[where][:, None]
+        x = (2.0 * t[:, None] - (a + b)) / (b - a)
+        if coefs.shape[1] == 2:
+            c0, c1 = coefs[:, 0], coefs[:, 1]
+        else:
+            x2 = 2 * x
+            c0, c1 = coefs[:, -2], coefs[:, -1]
+            for i in range(3, coefs.shape[1] + 1):
+                c0, c1 = coefs[:, -i] - c1, c0 + c1 * x2
+        values = c0 + c1 * x
+        firsts = np.array([self._s[i][0, sl] for i in used])[where]
+        flat = np.array([np.ptp(self._s[i][:, sl], axis=0) == 0 for i in used])[where]  # held signals stay exact
+        return np.where(flat, firsts, values)
 
     def to_numpy(self, names: Optional[Iterable[str]] = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """``(time, {name: samples})`` for the given (default: all) signals."""
