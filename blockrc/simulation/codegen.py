@@ -42,13 +42,19 @@ __all__ = ["CFLAGS", "cache_dir", "compiler", "compile_functions", "compile_libr
            "generate_source", "machine_tag", "optimising_flags"]
 
 
+#: What newer compilers (gcc 14) reject by default is rejected everywhere, so that code
+#: that compiles here compiles on every compiler.
+STRICT_FLAGS = ("-Werror=int-conversion", "-Werror=incompatible-pointer-types",
+                "-Werror=implicit-function-declaration")
+
+
 def optimising_flags() -> tuple[str, ...]:
     """Flags for hot generated code: ``-O3``, and ``-march=native`` with gcc on x86-64 Linux.
 
     Code built for this processor may not run on another one; callers that
     cache it put :func:`machine_tag` into the cache key.
     """
-    flags = ["-O3", "-fno-semantic-interposition", "-fPIC", "-shared"]
+    flags = ["-O3", "-fno-semantic-interposition", *STRICT_FLAGS, "-fPIC", "-shared"]
     if sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64") and "gcc" in compiler():
         flags.insert(1, "-march=native")
     return tuple(flags)

@@ -44,6 +44,12 @@ from .run_plan import Read, RunPlan, Unit
 MAX_UNROLLED_STEPS = 512
 
 
+def _broadcast(value: Any, n: int) -> Any:
+    """``value`` for ``n`` mapped calls: CasADi repeats a column itself, but an empty one is given empty
+    (its code for repeating nothing does not compile cleanly)."""
+    return ca.MX(value.shape[0], n) if value.numel() == 0 else value
+
+
 def constant_history(layout: Layout, values: Any) -> Any:
     """A history vector whose every piece is the constant ``values`` (SX).
 
@@ -122,8 +128,9 @@ class RunBuilder:
             if len(stretch) == 1:
                 out = fn(*carry, stretch[0].start, p, ext)
             else:
-                many = fn.mapaccum(f"blockrc_units_{i}", len(stretch), [0, 1, 2, 3], [0, 1, 2, 3])
-                out = many(*carry, ca.DM([[u.start for u in stretch]]), p, ext)
+                n = len(stretch)
+                many = fn.mapaccum(f"blockrc_units_{i}", n, [0, 1, 2, 3], [0, 1, 2, 3])
+                out = many(*carry, ca.DM([[u.start for u in stretch]]), _broadcast(p, n), _broadcast(ext, n))
                 out = [o[:, -1] if j < 4 else o for j, o in enumerate(out)]
             carry = list(out[:4])
             xs_parts.append(out[4])
