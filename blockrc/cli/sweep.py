@@ -24,6 +24,8 @@ from .model_file import load_model, parse_model_options
 
 HELP = "run a parameter sweep (the paper's Fig. 9, or a model file) on Dask, resumable"
 MODEL_OPTIONS = True
+#: Cells per task of ``--paper-fig9 --fast`` (the draws of one gamma and knot span and more: one compiled call).
+FAST_BATCH_SIZE = 11
 
 
 def _number_list(text: str) -> list[float]:
@@ -69,8 +71,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--workers", type=int, default=2, metavar="N",
                      help="worker processes of the local Dask cluster (default 2; 0 runs in this process)")
     run.add_argument("--scheduler", metavar="ADDR", help="use a running Dask scheduler, e.g. tcp://127.0.0.1:8786")
-    run.add_argument("--batch-size", type=int, default=DEFAULT_BATCH_SIZE, metavar="N",
-                     help="cells per task, run as one batch (default %(default)s)")
+    run.add_argument("--batch-size", type=int, default=None, metavar="N",
+                     help=f"cells per task, run as one batch (default {DEFAULT_BATCH_SIZE}; "
+                     f"{FAST_BATCH_SIZE} with --fast, whose runs take milliseconds)")
     run.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                      help="progress bar with ETA on stderr (default: when stderr is a terminal)")
     out = parser.add_argument_group("the table")
@@ -89,9 +92,11 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
     if args.workers < 0:
         raise CommandLineError("--workers must be 0 or more", option="--workers", found=args.workers)
+    batch_size = args.batch_size if args.batch_size is not None else (
+        FAST_BATCH_SIZE if args.paper_fig9 and args.fast else DEFAULT_BATCH_SIZE)
     summary = run_sweep(
         target, cells, store, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
-        batch_size=args.batch_size, progress=progress,
+        batch_size=batch_size, progress=progress,
     )
     print(summary.format())
     over = _aggregate_over(args)

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from typing import Any, Optional
 
+import casadi as ca
 import numpy as np
 
 from ..errors import NonFiniteValueError, SimulationError
@@ -147,11 +148,13 @@ class UnrolledRun:
                  "machine": machine_tag() if "-march=native" in self._flags else None}
         self.key = run_cache.run_key(fused, layout, tracer.plan, shape, self.record)
         jit = bool(options.jit)
-        loaded = _LOADED.get(self.key) or run_cache.load(self.key, jit)
+        loaded = _LOADED.pop(self.key, None) or run_cache.load(self.key, jit)
         if loaded is None:
             with cache.lock(f"run_{self.key}"):  # another process may be making it: wait, then load it
                 loaded = run_cache.load(self.key, jit) or self._make(tracer, fused, options)
         _LOADED[self.key] = loaded
+        while len(_LOADED) > MAX_LOADED:
+            _LOADED.pop(next(iter(_LOADED)))
         self.function = loaded.function
         self.times = loaded.times
         self.piece_sizes = list(loaded.piece_sizes)
@@ -170,8 +173,6 @@ class UnrolledRun:
         if options.jit:
             name = run_cache.library_name(self.key)
             library = compile_source(generate_source([fn], name[:-3]), name, self._flags)
-            import casadi as ca
-
             fn = ca.external(run_cache.FUNCTION_NAME, str(library))
         run_cache.save(self.key, fn, times, sizes, plan.events, library)
         return run_cache.RunArtefacts(fn, times, tuple(sizes), tuple(plan.events))
@@ -249,8 +250,10 @@ def call_in_place(fn: Any, inputs: Any) -> list[np.ndarray]:
     return outputs
 
 
-#: Runs loaded in this process, by key (diagrams of equal content share them).
+#: Runs loaded in this process, by key (diagrams of equal content share them), oldest first.
 _LOADED: dict[str, run_cache.RunArtefacts] = {}
+#: Runs kept loaded at most.
+MAX_LOADED = 64
 
 
 def unrolled_run(sim: Simulator, stop: float) -> UnrolledRun:
