@@ -1,4 +1,4 @@
-"""Wall-clock timing: the median of repeated calls."""
+"""Wall-clock timing: the median of repeated calls (and the CPU time of the calling thread)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,16 @@ from typing import Any, Callable
 
 @dataclass(frozen=True)
 class Timing:
-    """Times of repeated calls [s], and the result of the last call."""
+    """Times of repeated calls [s], and the result of the last call.
+
+    ``cpu_times_s`` is the CPU time of the calling thread per call: on a busy
+    machine a run may wait for a core, which counts in the wall time but not
+    here. Work done on other threads (a multi-threaded BLAS) is not counted.
+    """
 
     times_s: tuple[float, ...]
     result: Any
+    cpu_times_s: tuple[float, ...] = ()
 
     @property
     def median_s(self) -> float:
@@ -33,8 +39,10 @@ def time_call(fn: Callable[[], Any]) -> tuple[float, Any]:
 
 def repeat(fn: Callable[[], Any], repeats: int) -> Timing:
     """Call ``fn`` ``repeats`` times back to back."""
-    times, result = [], None
+    times, cpu, result = [], [], None
     for _ in range(max(1, repeats)):
+        start_cpu = time.thread_time()
         dt, result = time_call(fn)
+        cpu.append(time.thread_time() - start_cpu)
         times.append(dt)
-    return Timing(tuple(times), result)
+    return Timing(tuple(times), result, tuple(cpu))

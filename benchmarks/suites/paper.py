@@ -59,10 +59,15 @@ class RowResult:
     notes: list[str] = field(default_factory=list)
     setup_s: float = 0.0
     first_s: float = 0.0
+    cpu_times_s: tuple[float, ...] = ()
 
     @property
     def median_s(self) -> float:
         return float(np.median(self.times_s))
+
+    @property
+    def cpu_median_s(self) -> float:
+        return float(np.median(self.cpu_times_s)) if self.cpu_times_s else float("nan")
 
 
 def _floor(run: RcRun, grid: np.ndarray) -> Prepared:
@@ -183,7 +188,7 @@ def run_rows(specs: list[RowSpec], repeats: int, progress: bool = True) -> tuple
         if n < repeats:
             notes.append(f"median of {n} timed runs (not {repeats}): one run takes {first_s:.2g} s")
         timing = repeat(prepared.simulate, n)
-        results.append(RowResult(spec.key, spec.label, timing.times_s, error, notes, setup, first_s))
+        results.append(RowResult(spec.key, spec.label, timing.times_s, error, notes, setup, first_s, timing.cpu_times_s))
     return results, ref_info
 
 
@@ -202,6 +207,8 @@ def to_json(results: list[RowResult], ref_info: dict[str, Any], repeats: int,
             "accurate": bool(r.max_error <= ACCURACY_RAD),
             "runs": len(r.times_s),
             "times_s": list(r.times_s),
+            "cpu_median_s": r.cpu_median_s,
+            "cpu_times_s": list(r.cpu_times_s),
             "setup_s": r.setup_s,
             "notes": r.notes,
         })
@@ -224,6 +231,8 @@ def targets(results: list[RowResult]) -> dict[str, Any]:
     if "blockrc" in by and FLOOR in by:
         ratio = by["blockrc"].median_s / by[FLOOR].median_s
         out["blockrc <= 2x floor"] = {"ratio": ratio, "met": ratio <= 2.0}
+        cpu_ratio = by["blockrc"].cpu_median_s / by[FLOOR].cpu_median_s
+        out["blockrc <= 2x floor (CPU time)"] = {"ratio": cpu_ratio, "met": bool(cpu_ratio <= 2.0)}
     for peer in ("bdsim", "pathsim"):
         if "blockrc" in by and peer in by:
             speedup = by[peer].median_s / by["blockrc"].median_s
@@ -233,12 +242,12 @@ def targets(results: list[RowResult]) -> dict[str, Any]:
 
 def format_table(doc: dict[str, Any]) -> str:
     """The table as text (also used in docs/benchmarks.md)."""
-    lines = [f"{'row':44s} {'median [s]':>11s} {'x floor':>9s} {'max_error':>10s} {'runs':>5s}  check"]
+    lines = [f"{'row':44s} {'median [s]':>11s} {'x floor':>9s} {'CPU [s]':>10s} {'max_error':>10s} {'runs':>5s}  check"]
     for row in doc["rows"]:
         ratio = row["ratio_to_floor"]
         check = "ok" if row["accurate"] else f"FAIL > {doc['accuracy_rad']:g}"
         lines.append(f"{row['name']:44s} {row['median_s']:11.4g} {ratio if ratio is not None else float('nan'):9.1f} "
-                     f"{row['max_error']:10.2e} {row['runs']:5d}  {check}")
+                     f"{row.get('cpu_median_s', float('nan')):10.4g} {row['max_error']:10.2e} {row['runs']:5d}  {check}")
     return "\n".join(lines)
 
 
