@@ -53,14 +53,14 @@ def simulate_batch(
     options = (options or SimulationOptions()).with_(path="compiled")
     if not contexts:
         return []
-    sims = [Simulator(diagram, ctx, options) for ctx in contexts]
-    if len({sim.context.time for sim in sims}) != 1:
+    if len({ctx.time for ctx in contexts}) != 1:
         raise SimulationError(
             "the runs of a batch must start at the same time",
-            expected="one start time", found=sorted({sim.context.time for sim in sims}),
+            expected="one start time", found=sorted({ctx.time for ctx in contexts}),
         )
     if options.method == "rk4":
-        return _unrolled_batch(sims, float(stop_time))
+        return _unrolled_batch(diagram, contexts, options, float(stop_time))
+    sims = [Simulator(diagram, ctx, options) for ctx in contexts]
     engine = sims[0].engine
     assert isinstance(engine, CompiledEngine)
     for sim in sims:
@@ -95,22 +95,34 @@ def simulate_batch(
     return [sim.result for sim in sims]
 
 
-def _unrolled_batch(sims: list[Simulator], stop: float) -> list[SimulationResult]:
-    """method='rk4': one call of the whole-run function mapped over the runs."""
+def _unrolled_batch(
+    diagram: Diagram, contexts: Sequence[Context], options: SimulationOptions, stop: float,
+) -> list[SimulationResult]:
+    """method='rk4': one call of the whole-run function mapped over the runs.
+
+    The run reads each context as it is (it is not changed) and computes its
+    own start-up, so one simulator serves the whole batch.
+    """
     from .unrolled import raise_if_not_unrollable, unrolled_run
 
-    raise_if_not_unrollable(sims[0])
-    run = unrolled_run(sims[0], stop)
-    per_run = [run.arguments(sim.context) for sim in sims]
-    args = [_columns([values[k] for values in per_run]) for k in range(4)]
-    for sim in sims:
-        sim._t, sim._initialized = float(sim.context.time), True
-    out = run.evaluate(*args)
-    nx, ns, k = sims[0].layout.nx, len(run.record_rows), len(run.times)
-    for i, sim in enumerate(sims):
-        xs, sig = out[0][:, i * k : (i + 1) * k], out[1][:, i * k : (i + 1) * k]
-        sim._fill_unrolled(run, xs.reshape(nx, k), sig.reshape(ns, k), out[2][:, i], out[3][:, i], out[4][:, i])
-    return [sim.result for sim in sims]
+    sim = Simulator(diagram, contexts[0], options)
+    raise_if_not_unrollable(sim)
+    run = unrolled_run(sim, stop)
+    per_run = [run.arguments(ctx) for ctx in contexts]
+    out = run.evaluate(*[_columns([values[k] for values in per_run]) for k in range(4)])
+    nx, ns, k = sim.layout.nx, len(run.record_rows), len(run.times)
+    results: list[SimulationResult] = []
+    for i in range(len(contexts)):
+        result = SimulationResult(sim.flat, sim.layout)
+        result.engine, result.recorded = sim.result.engine, sim.result.recorded
+        try:
+            run.fill(result, out[0][:, i * k : (i + 1) * k].reshape(nx, k), out[1][:, i * k : (i + 1) * k].reshape(ns, k))
+        except SimulationError as exc:
+            exc.context.setdefault("run", i)
+            exc.partial_result = results + [result]
+            raise
+        results.append(result)
+    return results
 
 
 def _columns(parts: list[np.ndarray]) -> np.ndarray:

@@ -113,11 +113,17 @@ def delayed_value_symbolic(t_delayed: Any, slot_params: Any, width: int, nodes: 
 
     a, b = slot_params[0], slot_params[1]
     x = (2 * t_delayed - (a + b)) / (b - a)
-    rows = []
-    for w in range(width):
-        coefs = [slot_params[2 + w * nodes + k] for k in range(nodes)]
-        rows.append(clenshaw(x, coefs))
+    series = _clenshaw_function(nodes)  # the same expression as clenshaw(), built in C++ rather than op by op
+    rows = [series(x, slot_params[2 + w * nodes : 2 + (w + 1) * nodes]) for w in range(width)]
     return ca.vertcat(*rows)
+
+
+@lru_cache(maxsize=None)
+def _clenshaw_function(nodes: int) -> Any:
+    import casadi as ca
+
+    x, c = ca.SX.sym("x"), ca.SX.sym("c", nodes)
+    return ca.Function("blockrc_clenshaw", [x, c], [clenshaw(x, [c[k] for k in range(nodes)])])
 
 
 def delayed_value_numeric(t_delayed: float, slot_params: np.ndarray, width: int, nodes: int) -> np.ndarray:
