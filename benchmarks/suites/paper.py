@@ -207,6 +207,7 @@ def to_json(results: list[RowResult], ref_info: dict[str, Any], repeats: int,
             "accurate": bool(r.max_error <= ACCURACY_RAD),
             "runs": len(r.times_s),
             "times_s": list(r.times_s),
+            "min_s": min(r.times_s),
             "cpu_median_s": r.cpu_median_s,
             "cpu_times_s": list(r.cpu_times_s),
             "setup_s": r.setup_s,
@@ -233,6 +234,8 @@ def targets(results: list[RowResult]) -> dict[str, Any]:
         out["blockrc <= 2x floor"] = {"ratio": ratio, "met": ratio <= 2.0}
         cpu_ratio = by["blockrc"].cpu_median_s / by[FLOOR].cpu_median_s
         out["blockrc <= 2x floor (CPU time)"] = {"ratio": cpu_ratio, "met": bool(cpu_ratio <= 2.0)}
+        best = min(by["blockrc"].times_s) / min(by[FLOOR].times_s)
+        out["blockrc <= 2x floor (fastest runs)"] = {"ratio": best, "met": best <= 2.0}
     for peer in ("bdsim", "pathsim"):
         if "blockrc" in by and peer in by:
             speedup = by[peer].median_s / by["blockrc"].median_s
