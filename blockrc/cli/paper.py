@@ -69,7 +69,6 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     if args.batch_size < 1:
         raise CommandLineError("--batch-size must be at least 1", option="--batch-size", found=args.batch_size)
     imported = process_elapsed_s()
-    started = time.perf_counter()
     case = PaperCase.from_file()
     options = PAPER_OPTIONS if args.reference else FAST_OPTIONS
     with _cluster(args.workers, args.scheduler) as (client, info):
@@ -80,7 +79,8 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
         results = reproduce(args.out, quick=args.quick, runner=runner, case=case, progress=args.progress,
                             options=options, reference=reference)
         made = _cache_counts(client)
-    wall = time.perf_counter() - started
+        stopping = time.perf_counter()
+    stop_s = time.perf_counter() - stopping
     print(summary_table(results.cases))
     for what, ok, measured in acceptance_checks(results.cases, case):
         print(f"{'pass' if ok else 'FAIL'}  {what}: {measured}")
@@ -95,9 +95,10 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     where = "in this process" if info is None else f"{info.workers} Dask worker(s) at {info.address}"
     print(f"runs      {_path_text(options)}, {where}; {made}")
     steps = {"import": imported, **({"cluster start": info.start_s} if info is not None else {}),
-             **results.timings_s}
-    print(f"wall time {process_elapsed_s():.1f} s since the command started ({format_steps(steps)}; "
-          f"{wall:.1f} s after the imports)")
+             **results.timings_s, **({"cluster stop": stop_s} if info is not None else {})}
+    total = process_elapsed_s()
+    steps["other"] = max(0.0, total - sum(steps.values()))  # the case file, report.md, counting, printing
+    print(f"wall time {total:.1f} s since the command started ({format_steps(steps)})")
     sys.stdout.flush()
     return 1 if results.comparison is not None and not results.comparison.agree else 0
 
