@@ -29,7 +29,7 @@ from .timing import format_steps, process_elapsed_s
 HELP = "reproduce the paper (compiled runs on Dask): results.json, figures and report.md"
 MODEL_OPTIONS = False
 #: Cells per Dask task (one compiled call of the mapped run function each).
-DEFAULT_BATCH_SIZE = 11
+DEFAULT_BATCH_SIZE = 55
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -24,8 +24,8 @@ from .model_file import load_model, parse_model_options
 
 HELP = "run a parameter sweep (the paper's Fig. 9, or a model file) on Dask, resumable"
 MODEL_OPTIONS = True
-#: Cells per task of ``--paper-fig9 --fast`` (the draws of one gamma and knot span and more: one compiled call).
-FAST_BATCH_SIZE = 11
+#: Cells per task of ``--paper-fig9 --fast``: all cells of one diagram (11 gammas x 5 draws) in one compiled call.
+FAST_BATCH_SIZE = 55
 
 
 def _number_list(text: str) -> list[float]:
