@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, replace
-from typing import Any, Optional
+from typing import Any, Optional, Sequence, Union
 
 from ..errors import ParameterError
 
@@ -65,6 +65,14 @@ class SimulationOptions:
         consecutive state-event instants are each closer than ``zeno_gap_s`` to
         the one before (Zeno behaviour, chattering; rule E6).
 
+    record : sequence of str, optional
+        The signals the result keeps: exported outputs or block outputs
+        ``path.port``. Default ``None``: every signal. The whole-run path
+        (``method="rk4"``) computes only these at the recorded points (and what
+        the delay history needs), which makes long runs of large diagrams much
+        cheaper; the other paths compute every signal and keep these. Reading
+        another signal from the result raises :class:`~blockrc.errors.DiagramError`.
+
     Raises
     ------
     ParameterError
@@ -82,12 +90,22 @@ class SimulationOptions:
     max_steps: int = 100_000
     jit: bool = False
     step_s: Optional[float] = None
+    record: Optional[Union[tuple[str, ...], Sequence[str]]] = None
     event_tol_s: float = 1e-12
     max_event_iterations: int = 100
     zeno_gap_s: float = 1e-9
     zeno_events: int = 20
 
     def __post_init__(self) -> None:
+        if self.record is not None:
+            names = (self.record,) if isinstance(self.record, str) else tuple(self.record)
+            if not names or not all(isinstance(n, str) and n for n in names):
+                raise ParameterError(
+                    "record must name the signals to keep", parameter="record",
+                    expected="None (every signal) or a sequence of signal names ('y', 'plant.y')",
+                    found=repr(self.record),
+                )
+            object.__setattr__(self, "record", names)
         if not isinstance(self.path, str) or self.path not in PATHS:
             raise ParameterError("unknown simulation path", parameter="path", expected="'auto', 'compiled' or 'interpreted'",
                                  found=repr(self.path))

@@ -47,8 +47,24 @@ class SimulationResult:
         self._cache: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         self.events: list[float] = []
         self.engine = ""
+        #: Ids of the recorded signals (``SimulationOptions.record``); None: every signal.
+        self.recorded: Optional[tuple[int, ...]] = None
+        self._columns: list[slice] = layout.signal  # where each signal is in the appended arrays
+        self._width = layout.n_signals
 
     # ------------------------------------------------------------ recording
+    def compact(self, recorded: tuple[int, ...]) -> None:
+        """Keep only the signals ``recorded``: appended arrays hold just their columns, in id order."""
+        self.recorded = tuple(recorded)
+        columns = list(self.layout.signal)
+        off = 0
+        for sid in self.recorded:
+            width = self.layout.signal[sid].stop - self.layout.signal[sid].start
+            columns[sid] = slice(off, off + width)
+            off += width
+        self._columns, self._width = columns, off
+        self._cache = None
+
     def append(self, times: np.ndarray, xc: np.ndarray, signals: np.ndarray) -> None:
         self._t.append(times)
         self._x.append(xc)
@@ -71,7 +87,7 @@ class SimulationResult:
             if self._t:
                 self._cache = (np.concatenate(self._t), np.concatenate(self._x), np.concatenate(self._s))
             else:
-                self._cache = (np.zeros(0), np.zeros((0, self.layout.nx)), np.zeros((0, self.layout.n_signals)))
+                self._cache = (np.zeros(0), np.zeros((0, self.layout.nx)), np.zeros((0, self._width)))
         return self._cache
 
     # ------------------------------------------------------------ access
@@ -82,8 +98,25 @@ class SimulationResult:
 
     @property
     def names(self) -> list[str]:
-        """Names of all signals (``path.port``) and exported outputs."""
-        return [s.name for s in self.flat.signals] + list(self.flat.outputs)
+        """Names of all (recorded) signals (``path.port``) and exported outputs."""
+        kept = self._kept()
+        return [s.name for s in kept] + [n for n, sid in self.flat.outputs.items() if self._is_recorded(sid)]
+
+    def _kept(self) -> list[Any]:
+        return [s for s in self.flat.signals if self._is_recorded(s.id)]
+
+    def _is_recorded(self, sid: int) -> bool:
+        return self.recorded is None or sid in self.recorded
+
+    def _signal_id(self, name: str) -> int:
+        sid = self._signal(name).id
+        if not self._is_recorded(sid):
+            raise DiagramError(
+                "the signal was not recorded", signal=name,
+                found="recorded: " + ", ".join(s.name for s in self._kept()),
+                hint="simulate with record=None (every signal) or add the signal to record=",
+            )
+        return sid
 
     @property
     def output_names(self) -> list[str]:
@@ -133,8 +166,8 @@ class SimulationResult:
         :class:`~blockrc.errors.UnknownPortError` listing the exported outputs and
         the nearest block outputs.
         """
-        sid = self._signal(name).id
-        return self._arrays()[2][:, self.layout.signal[sid]]
+        sid = self._signal_id(name)
+        return self._arrays()[2][:, self._columns[sid]]
 
     def _signal(self, name: str) -> Any:
         try:
@@ -180,11 +213,10 @@ class SimulationResult:
             return {n: self.sample(n, name) for n in self._default_names()}
         if not isinstance(name, str):
             raise ParameterError("sample(name, times): the name comes first", parameter="name", found=repr(name))
-        sid = self._signal(name).id
-        sl = self.layout.signal[sid]
+        sid = self._signal_id(name)
+        sl = self._columns[sid]
         t = np.atleast_1d(np.asarray(times, dtype=float))
-        starts = np.array([seg[0] for seg in self._t])
-        if not len(starts):
+        if not self._t:
             raise DiagramError("the result is empty")
         first, last = float(self._t[0][0]), float(self._t[-1][-1])
         outside = (t < first) | (t > last) | ~np.isfinite(t)
@@ -195,25 +227,49 @@ class SimulationResult:
                 expected=f"times in [{first:g}, {last:g}] s", found=f"{bad.size} time(s), e.g. {bad[0]:g} s",
                 hint="simulate longer, or sample inside the run",
             )
-        out = np.empty((t.size, sl.stop - sl.start))
+        starts = np.array([seg[0] for seg in self._t])
+        ends = np.array([seg[-1] for seg in self._t])
+        firsts = np.array([seg[0, sl] for seg in self._s])
+        lasts = np.array([seg[-1, sl] for seg in self._s])
         idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
-        for i in np.unique(idx):
-            seg_t, seg_s = self._t[i], self._s[i][:, sl]
-            mask = idx == i
-            if seg_t[-1] > seg_t[0]:
-                values = evaluate(seg_t[0], seg_t[-1], fit(seg_s), t[mask]).reshape(-1, seg_s.shape[1])
-                flat_cols = np.ptp(seg_s, axis=0) == 0  # held signals stay exact
-                values[:, flat_cols] = seg_s[0, flat_cols]
-                out[mask] = values
-                out[mask & (t == seg_t[0])] = seg_s[0]  # exact at the recorded ends
-                out[mask & (t == seg_t[-1])] = seg_s[-1]
-            else:
-                out[mask] = seg_s[-1]
+        point = ends[idx] <= starts[idx]  # a piece of one instant gives its value
+        at_start = (t == starts[idx]) & ~point  # exact at the recorded ends
+        at_end = (t == ends[idx]) | point
+        out = np.empty((t.size, sl.stop - sl.start))
+        inner = ~(at_start | at_end)
+        for size in {len(self._t[i]) for i in np.unique(idx[inner])}:  # pieces with ``size`` samples
+            mask = inner & (np.array([len(seg) for seg in self._t])[idx] == size)
+            out[mask] = self._interpolate(sl, idx[mask], t[mask])
+        out[at_start] = firsts[idx[at_start]]
+        out[at_end] = lasts[idx[at_end]]
         return out
 
     def _default_names(self) -> list[str]:
         """The exported outputs, then every block output: the default columns of tables and CSV."""
         return self.output_names + self.signal_names
+
+    def _interpolate(self, sl: slice, pieces: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Signal columns ``sl`` at times ``t`` inside ``pieces`` (all of one size), by their Chebyshev series.
+
+        The same arithmetic as :func:`~blockrc.simulation.history.evaluate` (Clenshaw, as
+        ``numpy.polynomial.chebyshev.chebval``), for all times at once.
+        """
+        used, where = np.unique(pieces, return_inverse=True)
+        coefs = np.array([fit(self._s[i][:, sl]) for i in used])[where]  # times x nodes x width
+        a = np.array([self._t[i][0] for i in used])[where][:, None]
+        b = np.array([self._t[i][-1] for i in used])[where][:, None]
+        x = (2.0 * t[:, None] - (a + b)) / (b - a)
+        if coefs.shape[1] == 2:
+            c0, c1 = coefs[:, 0], coefs[:, 1]
+        else:
+            x2 = 2 * x
+            c0, c1 = coefs[:, -2], coefs[:, -1]
+            for i in range(3, coefs.shape[1] + 1):
+                c0, c1 = coefs[:, -i] - c1, c0 + c1 * x2
+        values = c0 + c1 * x
+        firsts = np.array([self._s[i][0, sl] for i in used])[where]
+        flat = np.array([np.ptp(self._s[i][:, sl], axis=0) == 0 for i in used])[where]  # held signals stay exact
+        return np.where(flat, firsts, values)
 
     def to_numpy(self, names: Optional[Iterable[str]] = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """``(time, {name: samples})`` for the given (default: exported outputs, then every block output) signals."""
@@ -282,7 +338,7 @@ class SimulationResult:
             matplotlib.use("Agg")
         import matplotlib.pyplot as plt
 
-        names = list(names) if names is not None else [s.name for s in self.flat.signals if s.leaf >= 0][:8]
+        names = list(names) if names is not None else [s.name for s in self._kept() if s.leaf >= 0][:8]
         groups: dict[Optional[str], list[str]] = {}
         for n in names:
             groups.setdefault(self.unit(n), []).append(n)

@@ -48,6 +48,7 @@ from .event_record import Event
 from .history import HistoryTrack, fit
 from .interrupts import InterruptGuard
 from .options import SimulationOptions
+from .recording import recorded_signals
 from .result import SimulationResult
 from .run_state import RunState
 from .zero_crossing import crossed, first_crossing, locate, polynomial_guess, settle_signs
@@ -165,6 +166,7 @@ class Simulator:
         self.has_events = bool(lay.n_witness or lay.n_time_events)
         self.result = SimulationResult(flat, lay)
         self.result.engine = self.engine.name
+        self.result.recorded = recorded_signals(flat, options.record)
         self._state: Optional[RunState] = None
         self._closed = False
         self._finalizer: Optional[weakref.finalize] = None
@@ -434,28 +436,16 @@ class Simulator:
             )
         raise_if_not_unrollable(self)
         run = unrolled_run(self, stop)
+        out = run.evaluate(*run.arguments(self.initial_context))  # the run computes its own start-up
         self.initialize()
-        st = self.state
-        out = run.function(st.xc, st.xd, st.held, st.p, st.ext)
-        self.fill_unrolled(run, *(np.asarray(v) for v in out))
+        self.fill_unrolled(run, *out)
         return self.result
 
     def fill_unrolled(self, run: Any, xs: np.ndarray, sig: np.ndarray, xc: np.ndarray, xd: np.ndarray, held: np.ndarray) -> None:
         """Record the outputs of a whole-run function and move the run to its end."""
-        if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(sig))):
-            bad = np.flatnonzero(~(np.all(np.isfinite(sig), axis=0) & np.all(np.isfinite(xs), axis=0)))
-            raise NonFiniteValueError(
-                "a signal became NaN or infinite", time=f"first at t = {run.times[bad[0]]!r} s",
-                hint="simulate with method='bdf' to name the block",
-            )
-        start = 0
-        for size in run.piece_sizes:  # one piece per interval, as recorded by the scheduler
-            cols = slice(start, start + size)
-            self.result.append(run.times[cols].copy(), xs[:, cols].T.copy(), sig[:, cols].T.copy())
-            start += size
-        self.result.events = list(run.events)
+        run.fill(self.result, xs, sig)  # one piece per interval, as recorded by the scheduler
         st = self.state
-        st.xc, st.xd, st.held = xc.reshape(-1), xd.reshape(-1), held.reshape(-1)
+        st.xc, st.xd, st.held = np.asarray(xc).reshape(-1), np.asarray(xd).reshape(-1), np.asarray(held).reshape(-1)
         st.t = float(run.times[-1]) if run.times.size else st.t
         st.events_done = True
 
