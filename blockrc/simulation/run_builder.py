@@ -298,7 +298,7 @@ class RunBuilder:
             dh, d1 = self._values(groups, pt, bh), self._values(groups, pt, b1)
 
             def ode(tt: Any, xx: Any, dd: Any) -> Any:
-                return f.ode_fn(tt, xx, f.held, constant_history(self.layout, dd), f.p, f.ext)
+                return f.ode_fn(tt, xx, ca.DM.zeros(f.xd.shape[0], 1), f.held, constant_history(self.layout, dd), f.p, f.ext)
 
             k1 = ode(t, x, d0)
             k2 = ode(t + h / 2, x + h / 2 * k1, dh)
@@ -320,7 +320,7 @@ class RunBuilder:
         if "probe" not in self._made:
             f = self.fused
             d = ca.SX.sym("d", self.n_dv)
-            sig = f.signals_fn(f.t, f.xc, f.held, constant_history(self.layout, d), f.p, f.ext)
+            sig = f.signals_fn(f.t, f.xc, ca.DM.zeros(f.xd.shape[0], 1), f.held, constant_history(self.layout, d), f.p, f.ext)
             rows = ca.cse(sig[self.probe_rows]) if self.probe_rows else ca.SX(0, 1)
             self._made["probe"] = ca.Function("blockrc_probe", [f.t, f.xc, f.held, d, f.p, f.ext], [rows])
         return self._made["probe"]

@@ -301,6 +301,13 @@ def raise_if_not_unrollable(sim: Simulator) -> None:
             found=f"blocks with witnesses or time events: {names[:5]}",
             hint="use method='bdf' (CVODES, compiled) or the interpreted path",
         )
+    # the continuous part sees the discrete state of non-periodic blocks (modes set by events): none here
+    moded = [leaf.path for leaf in sim.flat.leaves if not leaf.is_periodic and leaf.block.initial_discrete_state.size]
+    if moded:
+        raise SimulationError(
+            "method='rk4' compiles the whole run and cannot carry the discrete state of continuous blocks",
+            found=f"continuous blocks with discrete state: {moded[:5]}", hint="use method='bdf' (CVODES, compiled)",
+        )
     bad = [leaf.path for leaf in sim.flat.leaves if not leaf.block.symbolic]
     if bad:
         raise SimulationError(
