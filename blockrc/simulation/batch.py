@@ -57,10 +57,14 @@ def simulate_batch(
     if options is not None and not isinstance(options, SimulationOptions):
         raise ParameterError("options must be SimulationOptions", parameter="options", found=type(options).__name__)
     options = (options or SimulationOptions()).with_(path="compiled")
-    if isinstance(contexts, (str, bytes)) or not hasattr(contexts, "__iter__"):
+    if isinstance(contexts, (str, bytes, np.ndarray)) or not hasattr(contexts, "__iter__"):
         raise ParameterError("contexts must be a sequence of Context", parameter="contexts",
                              expected="[diagram.create_context(), ...]", found=type(contexts).__name__)
     contexts = list(contexts)
+    for k, ctx in enumerate(contexts):
+        if not isinstance(ctx, Context):
+            raise ParameterError("contexts must be a sequence of Context", parameter=f"contexts[{k}]",
+                                 expected="diagram.create_context()", found=type(ctx).__name__)
     if not contexts:
         return []
     if len({float(ctx.time) for ctx in contexts if hasattr(ctx, "time")}) > 1:

@@ -85,6 +85,7 @@ class CompiledEngine:
                 "max_num_steps": options.max_steps,
                 "linear_multistep_method": method,
                 "nonlinear_solver_iteration": "newton" if method == "bdf" else "functional",
+                "show_eval_warnings": False,  # a blow-up is reported once, by the scheduler, not per evaluation
             }
             x, p, t = ca.MX.sym("x", layout.nx), ca.MX.sym("p", par.shape[0]), ca.MX.sym("t")
             dae = {"x": x, "p": p, "t": t, "ode": rhs(t, x, p)}

@@ -246,7 +246,8 @@ class SimulationResult:
 
     def _default_names(self) -> list[str]:
         """The exported outputs, then every block output: the default columns of tables and CSV."""
-        return self.output_names + self.signal_names
+        outputs = [n for n in self.output_names if self._is_recorded(self.flat.outputs[n])]
+        return outputs + [s.name for s in self._kept() if s.leaf >= 0]
 
     def _interpolate(self, sl: slice, pieces: np.ndarray, t: np.ndarray) -> np.ndarray:
         """Signal columns ``sl`` at times ``t`` inside ``pieces`` (all of one size), by their Chebyshev series.

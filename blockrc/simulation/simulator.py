@@ -336,9 +336,34 @@ class Simulator:
         """Integrate from the current state over ``[ta, tb]``: ``(times, xc, signals)``."""
         try:
             return self.engine.integrate(ta, tb, self.state.xc, data)
-        except SolverError:
+        except SolverError as exc:
             self._diagnose(ta, tb, data)
+            self._keep_reachable(ta, tb, data, exc)
             raise
+
+    def _keep_reachable(self, ta: float, tb: float, data: IntervalData, exc: SolverError) -> None:
+        """After a failed interval: record the part the solver can reach (bisection on the end
+        time, a few tries) and say in the error where it stopped and what the state was."""
+        lo, hi, kept = ta, tb, None
+        for _ in range(8):
+            mid = lo + 0.5 * (hi - lo)
+            try:
+                kept = (mid, self.engine.integrate(ta, mid, self.state.xc, data))
+                lo = mid
+            except SolverError:
+                hi = mid
+        if kept is None or not kept[0] > ta:
+            exc.context["reached"] = f"t = {ta!r} s"
+            return
+        t_end, (times, xs, sig) = kept
+        if np.all(np.isfinite(xs)) and np.all(np.isfinite(sig)):
+            self.accept(ta, t_end, data, times, xs, sig)
+        exc.context["reached"] = f"t = {t_end!r} s (fails before {hi!r} s)"
+        exc.context["state"] = np.array2string(xs[-1][:6], precision=4)
+        growth = np.max(np.abs(xs[-1])) if xs.size else 0.0
+        if growth > 100 * max(1.0, float(np.max(np.abs(xs[0]))) if xs.size else 1.0):
+            exc.context["hint"] = ("the state grows without bound (a finite escape time?): check the model, or "
+                                   "stop the run before it")
 
     def accept(self, ta: float, tb: float, data: IntervalData, times: np.ndarray, xs: np.ndarray, sig: np.ndarray) -> None:
         """Record an integrated interval and move the run to its end."""

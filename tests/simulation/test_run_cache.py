@@ -135,7 +135,7 @@ def test_record_keeps_only_the_signals_asked_for(cache_dir):
     with pytest.raises(ParameterError, match="record must name the signals"):
         SimulationOptions(record=[1, 2])
     cvodes = simulate(d, 2.0, record=("y",))  # the other paths keep the same signals
-    assert set(cvodes.names) == {"delayed_loop/lag.y", "y"} and list(cvodes.to_numpy()[1]) == ["delayed_loop/lag.y"]
+    assert set(cvodes.names) == {"delayed_loop/lag.y", "y"} and list(cvodes.to_numpy()[1]) == ["y", "delayed_loop/lag.y"]
     with pytest.raises(DiagramError, match="was not recorded"):
         cvodes.sample("k.y", 1.0)
 
