@@ -131,7 +131,9 @@ def run(args: Any) -> dict[str, Any]:
         doc["rows"][name] = {"median_s": t, "ratio_to_blockrc": t / t_b, "impacts": len(imp), "max_error_s": err}
     best_peer = min(v["median_s"] for k, v in doc["rows"].items() if k.startswith("scipy"))
     doc["speedup_vs_fastest_scipy"] = best_peer / t_b
-    print(f"blockrc is {best_peer / t_b:.1f}x faster than the fastest solve_ivp row (first run incl. build: {first_s:.3f} s)")
+    ratio = best_peer / t_b
+    verdict = f"blockrc is {ratio:.1f}x faster than" if ratio >= 1 else f"blockrc is {1 / ratio:.1f}x slower than"
+    print(f"{verdict} the fastest solve_ivp row (target: 10x faster; first run incl. build: {first_s:.3f} s)")
     for path in ("compiled", "interpreted"):
         doc[f"zeno_{path}_s"] = z = zeno_seconds(path)
         print(f"Zeno ball (no rest rule) stops with ZenoError after {z:.2f} s wall on the {path} path")
