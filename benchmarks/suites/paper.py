@@ -226,7 +226,7 @@ def to_json(results: list[RowResult], ref_info: dict[str, Any], repeats: int,
 
 
 def targets(results: list[RowResult]) -> dict[str, Any]:
-    """Issue 6's ratio targets, evaluated on this run (None when a row is missing)."""
+    """The speed targets (vs the floor and the peers), evaluated on this run (None when a row is missing)."""
     by = {r.key: r for r in results}
     out: dict[str, Any] = {}
     if "blockrc" in by and FLOOR in by:
