@@ -75,6 +75,7 @@ def simulate_batch(
     if options.method == "rk4":
         return _unrolled_batch(diagram, contexts, options, stop)
     sims = [Simulator(diagram, ctx, options) for ctx in contexts]
+    sims[0].check_length(stop)
     if sims[0].has_events:  # state and time events move each run's instants: run them one by one
         return _one_by_one(sims, stop)
     engine = sims[0].engine

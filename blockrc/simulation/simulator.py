@@ -82,6 +82,9 @@ def check_time(value: Any, what: str) -> float:
     return out
 
 
+#: Most integration intervals (or sample hits) one run may take: beyond, the stop time is refused.
+MAX_STEPS_PER_RUN = 1e10
+
 #: Right-hand-side evaluations allowed when re-running a failed interval to name the culprit.
 DIAGNOSIS_EVALUATIONS = 20_000
 
@@ -212,6 +215,7 @@ class Simulator:
             )
         if self._closed:
             raise SimulationError("the run was closed", hint="start a new Simulator")
+        self.check_length(stop)
         if self.options.method == "rk4":
             try:
                 with InterruptGuard():
@@ -250,6 +254,17 @@ class Simulator:
         st.events_done = True
         self.terminated = end
         self.close()
+
+    def check_length(self, stop: float) -> None:
+        """Refuse a run that would need more than :data:`MAX_STEPS_PER_RUN` intervals or sample hits."""
+        step = min([self._max_interval] + [float(r.period) for r in self.flat.rates])
+        steps = (stop - self.time) / step
+        if steps > MAX_STEPS_PER_RUN:
+            raise ParameterError(
+                "the run is too long to simulate", parameter="stop_time",
+                expected=f"at most {MAX_STEPS_PER_RUN:.0e} intervals of at most {step:g} s",
+                found=f"{steps:.3g} intervals to reach {stop!r} s", hint="simulate a shorter time",
+            )
 
     def close(self) -> None:
         """Close the run's resources (each exactly once); the run cannot continue."""
