@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .flat import FlatSystem
-from .events import Direction, TimeEvent, Witness
+from .events import TimeEvent, Witness
 from .ports import DelayedInput
 
 

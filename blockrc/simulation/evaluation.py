@@ -141,7 +141,7 @@ class NumericSystem:
         block are applied in declaration order (witnesses, then time events), each
         on the block's state left by the one before.
         """
-        lay, flat = self.layout, self.flat
+        lay = self.layout
         new_xc = xc.copy()
         new_xd = list(xd)
         for li, actions in self._actions_of.items():
@@ -163,7 +163,6 @@ class NumericSystem:
                 )
             new_xc[lay.xc[li]] = own_xc
             new_xd[li] = own_xd
-        del flat
         return new_xc, new_xd
 
     def next_times(

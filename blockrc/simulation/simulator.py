@@ -563,7 +563,7 @@ class NumericBackend:
         if lay.n_time_events and (acted or hit):
             self._announce(t, timed)
         if acted:
-            sig = self._signals_now()
+            sig = self.signals_now()
         return sig
 
     def _data(self) -> IntervalData:
@@ -571,14 +571,9 @@ class NumericBackend:
         return self.sim.interval_data(t, t)
 
     def signals_now(self) -> np.ndarray:
-        """Every signal at the current time and state."""
-        return self._signals_now()
-
-    def _signals_now(self) -> np.ndarray:
-        sim = self.sim
-        st = sim.state
-        times, _, sig = _point(sim.engine, st.t, st.xc, self._data())
-        return sig[-1]
+        """Every signal at the current time and state (an interval of zero length)."""
+        st = self.sim.state
+        return self.sim.engine.integrate(st.t, st.t, st.xc, self._data())[2][-1]
 
     def _act(self, t: float, fired: np.ndarray, timed: np.ndarray) -> None:
         sim = self.sim
@@ -593,7 +588,6 @@ class NumericBackend:
         for slot in lay.time_events:
             if timed[slot.index]:
                 sim.result.events.append(Event(t, "time", sim.flat.leaves[slot.leaf].path, slot.spec.name))
-        st.final_point = st.final_point  # unchanged: the interval before ends with the values just before
 
     def _iterate(self, t: float) -> bool:
         """Fire the witness elements that crossed because of jumps at ``t`` until
@@ -741,11 +735,6 @@ class NumericBackend:
                 return
             st.signs = signs
         sim.accept(ta, tb, data, times, xs, sig)
-
-
-def _point(engine: Any, t: float, xc: np.ndarray, data: IntervalData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Signals at one instant (an interval of zero length)."""
-    return engine.integrate(t, t, xc, data)
 
 
 def _close_all(opened: list[tuple[Any, Any]]) -> None:
