@@ -179,12 +179,22 @@ class NumericLeaf:
     def _build_python(self) -> None:
         leaf, layout, b = self.leaf, self.layout, self.leaf.block
 
+        last: list[Any] = [None, None]  # the parameter vector last unpacked, and its values
+
+        def unpacked(p: np.ndarray) -> Any:
+            key = p.tobytes()
+            if key != last[0]:
+                frozen = np.array(p, dtype=float)
+                frozen.flags.writeable = False
+                last[0], last[1] = key, layout.unpack_params(leaf.index, frozen)
+            return last[1]
+
         def make(cb: Callable[..., Any], width: int, what: str) -> Callable[..., np.ndarray]:
             def call(
                 t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None,
                 fired: Optional[np.ndarray] = None,
             ) -> np.ndarray:
-                params = layout.unpack_params(leaf.index, p)
+                params = dict(unpacked(p))
                 try:
                     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
                         value = cb(t, BlockState(xc, xd, res, fired), tuple(u), params)

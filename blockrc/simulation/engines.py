@@ -25,6 +25,7 @@ from ..errors import SolverError
 from ..framework.layout import Layout
 from .codegen import compile_functions
 from .evaluation import FusedSystem, NumericSystem
+from .fast_call import BufferedFunction
 from .history import unit_nodes
 from .options import SimulationOptions
 
@@ -40,6 +41,16 @@ class IntervalData(NamedTuple):
     p: np.ndarray
     ext: np.ndarray
     res: Optional[Sequence[Any]] = None
+
+
+def delayed_columns(layout: Layout) -> np.ndarray:
+    """Signal columns read by delays (their history needs every node of an interval)."""
+    flat = layout.flat
+    cols: list[int] = []
+    for slot in layout.delays:
+        sl = layout.signal[flat.leaves[slot.leaf].input_signals[slot.spec.port_index]]
+        cols.extend(c for c in range(sl.start, sl.stop) if c not in cols)
+    return np.array(sorted(cols), dtype=int)
 
 
 def _grid(ta: float, tb: float, nodes: np.ndarray) -> np.ndarray:
@@ -59,7 +70,7 @@ class CompiledEngine:
         self.fused = fused
         k = options.nodes
         self.nodes = unit_nodes(k)
-        self._events: dict[frozenset[int], ca.Function] = {}
+        self._events: dict[Any, Any] = {}
         self._maps: dict[int, ca.Function] = {}
         self._stem = "blockrc_" + "".join(c if c.isalnum() else "_" for c in fused.flat.diagram.name)[:40]
         signals_map = fused.signals_fn.map(k)
@@ -74,10 +85,23 @@ class CompiledEngine:
         xdot = fused.ode_fn(ta + h * tau, fused.xc, fused.xd, fused.held, fused.hist, fused.p, fused.ext)
         rhs = ca.Function("blockrc_rhs", [tau, fused.xc, par], [h * xdot], ["t", "x", "p"], ["ode"])
         self._event_fns: Optional[tuple[ca.Function, ca.Function, ca.Function]] = None
-        self._witness_maps: dict[int, ca.Function] = {}
+        self._witness_maps: dict[int, BufferedFunction] = {}
         if options.jit and method != "rk4":  # rk4 runs compile their own whole-run function
             rhs, _, signals_map = compile_functions([rhs, rhs.jacobian(), signals_map], self._stem)
         self.signals_map = signals_map
+        self._signals = BufferedFunction(signals_map)
+        args = [fused.t, fused.xc, fused.xd, fused.held, fused.hist, fused.p, fused.ext]
+        self._signals_at_ends = BufferedFunction(fused.signals_fn.map(2))
+        #: Columns of the signals the delay history reads (needed at every node).
+        self.delayed_columns = delayed_columns(layout)
+        self._delayed: Optional[BufferedFunction] = None
+        if self.delayed_columns.size:
+            rows = fused.signals_fn(*args)[self.delayed_columns.tolist()]
+            self._delayed = BufferedFunction(ca.Function("blockrc_delayed", args, [rows]).map(k))
+        #: Whether no signal varies between events (no continuous state, nothing depends on time).
+        self.constant_between_events = layout.nx == 0 and not ca.depends_on(fused.signals_fn(*args), fused.t)
+        self._advance: Optional[BufferedFunction] = None
+        self._advance_point: Optional[BufferedFunction] = None
         if layout.nx and method != "rk4":  # rk4 runs are unrolled (blockrc.simulation.unrolled)
             opts: dict[str, Any] = {
                 "reltol": options.rtol,
@@ -90,16 +114,21 @@ class CompiledEngine:
             x, p, t = ca.MX.sym("x", layout.nx), ca.MX.sym("p", par.shape[0]), ca.MX.sym("t")
             dae = {"x": x, "p": p, "t": t, "ode": rhs(t, x, p)}
             self.integrator = ca.integrator("blockrc_interval", "cvodes", dae, 0.0, self.nodes[1:], opts)
+            self._advance = BufferedFunction(self.integrator, ["xf"])
             if fused.has_events:
                 self.point_integrator = ca.integrator("blockrc_point", "cvodes", dae, 0.0, [1.0], opts)
+                self._advance_point = BufferedFunction(self.point_integrator, ["xf"])
 
     # ------------------------------------------------------------ integration
-    def integrate(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> Interval:
+    def integrate(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData, ends_only: bool = False) -> Interval:
+        """The interval's nodes, states and signals; with ``ends_only`` the signals
+        are computed in full at the two ends only, and at the inner nodes only in
+        the :attr:`delayed_columns` (the others are NaN there)."""
         times = _grid(ta, tb, self.nodes)
-        if self.integrator is not None and tb > ta:
+        if self._advance is not None and tb > ta:
             par = np.concatenate(([ta, tb - ta], data.xd, data.held, data.hist, data.p, data.ext))
             try:
-                out = self.integrator(x0=xc0, p=par)
+                (xf,) = self._advance(x0=xc0, p=par)
             except RuntimeError as exc:
                 raise SolverError(
                     "the integrator (CVODES) failed to advance",
@@ -107,25 +136,40 @@ class CompiledEngine:
                     found=str(exc).splitlines()[-1][:200],
                     hint="loosen rtol/atol, shorten max_interval_s, or try method='adams' / path='interpreted'",
                 ) from exc
-            xs = np.column_stack([xc0, np.asarray(out["xf"])]).T
+            xs = np.column_stack([xc0, xf]).T
         else:
             xs = np.tile(xc0, (len(times), 1))
-        sig = np.asarray(self.signals_map(times[None, :], xs.T, data.xd, data.held, data.hist, data.p, data.ext)).T
+        rest = (data.xd, data.held, data.hist, data.p, data.ext)
+        if not ends_only:
+            (sig,) = self._signals(times, xs.T, *rest)
+            return times, xs, sig.T
+        (ends,) = self._signals_at_ends(times[[0, -1]], xs[[0, -1]].T, *rest)
+        sig = np.full((len(times), ends.shape[0]), np.nan)
+        sig[[0, -1]] = ends.T
+        if self._delayed is not None:
+            (inner,) = self._delayed(times, xs.T, *rest)
+            sig[:, self.delayed_columns] = inner.T
         return times, xs, sig
+
+    def integrator_stats(self) -> dict[str, Any]:
+        """CVODES statistics of the last interval integrated in this thread (``nsteps``, ...)."""
+        if self._advance is None:
+            raise SolverError("this run has no integrator", hint="the diagram has no continuous state")
+        return self._advance.stats()
 
     def state_at(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> np.ndarray:
         """The continuous state at ``tb``, integrated from ``xc0`` at ``ta``."""
-        if self.point_integrator is None or tb <= ta:
+        if self._advance_point is None or tb <= ta:
             return xc0.copy()
         par = np.concatenate(([ta, tb - ta], data.xd, data.held, data.hist, data.p, data.ext))
         try:
-            out = self.point_integrator(x0=xc0, p=par)
+            (xf,) = self._advance_point(x0=xc0, p=par)
         except RuntimeError as exc:
             raise SolverError(
                 "the integrator (CVODES) failed while locating an event", time=f"in [{ta!r}, {tb!r}] s",
                 found=str(exc).splitlines()[-1][:200],
             ) from exc
-        return np.asarray(out["xf"]).reshape(-1)
+        return xf.reshape(-1)
 
     def flow(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> Any:
         """``t -> x(t)`` on ``[ta, tb]`` from ``xc0`` at ``ta`` (one integration per call)."""
@@ -165,21 +209,40 @@ class CompiledEngine:
         return out
 
     # ------------------------------------------------------------ events
-    def event_function(self, hitting: frozenset[int]) -> ca.Function:
+    def event_function(self, hitting: frozenset[int]) -> BufferedFunction:
         """:meth:`FusedSystem.event_fn`, compiled to C when ``jit`` is on."""
         if hitting not in self._events:
             fn = self.fused.event_fn(hitting)
             if self.options.jit:
                 (fn,) = compile_functions([fn], f"{self._stem}_event")
-            self._events[hitting] = fn
+            self._events[hitting] = BufferedFunction(fn)
         return self._events[hitting]
 
-    def _state_event_fns(self) -> tuple[ca.Function, ca.Function, ca.Function]:
+    def opaque_hit_function(self, hitting: frozenset[int]) -> Optional[tuple[BufferedFunction, list[int], list[int]]]:
+        """:meth:`FusedSystem.opaque_hit_fn` (compiled when ``jit`` is on), the
+        signals it takes and the non-symbolic leaves to update after it; None where
+        it does not apply."""
+        key = ("opaque", hitting)
+        if key not in self._events:
+            made = self.fused.opaque_hit_fn(hitting)
+            if made is None:
+                self._events[key] = None  # type: ignore[assignment]
+            else:
+                fn, sids = made
+                if self.options.jit:
+                    (fn,) = compile_functions([fn], f"{self._stem}_hit")
+                flat = self.fused.flat
+                leaves = [leaf.index for leaf in flat.leaves if leaf.is_periodic and leaf.rate in hitting
+                          and not leaf.block.symbolic and leaf.block.update_callback is not None]
+                self._events[key] = (BufferedFunction(fn), sids, leaves)
+        return self._events[key]  # type: ignore[return-value]
+
+    def _state_event_fns(self) -> tuple[ca.Function, BufferedFunction, BufferedFunction]:
         if self._event_fns is None:
             fns = self.fused.event_functions()
             if self.options.jit:
                 fns = tuple(compile_functions(list(fns), f"{self._stem}_witness"))  # type: ignore[assignment]
-            self._event_fns = fns
+            self._event_fns = (fns[0], BufferedFunction(fns[1]), BufferedFunction(fns[2]))
         return self._event_fns
 
     def witness(
@@ -190,9 +253,9 @@ class CompiledEngine:
         n = len(times)
         mapped = self._witness_maps.get(n)
         if mapped is None:
-            mapped = self._witness_maps[n] = fn.map(n) if n > 1 else fn
-        g, rate = mapped(np.asarray(times)[None, :], xs.T, data.xd, data.held, data.hist, data.p, data.ext)
-        return np.asarray(g).T.reshape(n, -1), np.asarray(rate).T.reshape(n, -1)
+            mapped = self._witness_maps[n] = BufferedFunction(fn.map(n) if n > 1 else fn)
+        g, rate = mapped(np.asarray(times, dtype=float), xs.T, data.xd, data.held, data.hist, data.p, data.ext)
+        return g.T.reshape(n, -1), rate.T.reshape(n, -1)
 
     def apply_actions(
         self, t: float, xc: np.ndarray, data: IntervalData, fired: np.ndarray, timed: np.ndarray
@@ -200,12 +263,13 @@ class CompiledEngine:
         """Signals just before the event and the states after it: ``(signals, xc, xd)``."""
         fn = self._state_event_fns()[1]
         sig, new_xc, new_xd = fn(t, xc, data.xd, data.held, data.hist, data.p, data.ext, fired.astype(float), timed.astype(float))
-        return (np.asarray(v).reshape(-1) for v in (sig, new_xc, new_xd))  # type: ignore[return-value]
+        return sig.reshape(-1), new_xc.reshape(-1), new_xd.reshape(-1)
 
     def next_times(self, t: float, xc: np.ndarray, data: IntervalData) -> np.ndarray:
         """The instant every time event announces."""
         fn = self._state_event_fns()[2]
-        return np.asarray(fn(t, xc, data.xd, data.held, data.hist, data.p, data.ext)).reshape(-1)
+        (times,) = fn(t, xc, data.xd, data.held, data.hist, data.p, data.ext)
+        return times.reshape(-1)
 
 
 class InterpretedEngine:
@@ -218,6 +282,9 @@ class InterpretedEngine:
         self.layout = layout
         self.options = options
         self.nodes = unit_nodes(options.nodes)
+        self.delayed_columns = delayed_columns(layout)
+        #: Whether no signal varies between events (not known block by block: False).
+        self.constant_between_events = False
         #: A bound on right-hand-side evaluations per solve (None: no bound).
         self.max_evaluations: Optional[int] = None
 
@@ -255,7 +322,9 @@ class InterpretedEngine:
     def signals_at(self, t: float, x: np.ndarray, data: IntervalData) -> np.ndarray:
         return self.numeric.signals(t, x, self._xd_list(data.xd), data.held, data.hist, data.p, data.ext, res=data.res)
 
-    def integrate(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData) -> Interval:
+    def integrate(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData, ends_only: bool = False) -> Interval:
+        """The interval's nodes, states and signals (at every node: ``ends_only``
+        changes what is recorded, not what is computed here)."""
         times = _grid(ta, tb, self.nodes)
         if self.layout.nx and tb > ta:
             if np.all(np.diff(times) > 0):

@@ -205,7 +205,7 @@ class FusedSystem:
         self._slots_of: list[list[Any]] = [[] for _ in flat.leaves]
         for slot in lay.delays:
             self._slots_of[slot.leaf].append(slot)
-        self._events: dict[frozenset[int], ca.Function] = {}
+        self._events: dict[Any, ca.Function] = {}
         self._event_functions: Optional[tuple[ca.Function, ca.Function, ca.Function]] = None
         sig, _, _ = self._lower(frozenset())
         self._continuous_signals = sig
@@ -319,14 +319,20 @@ class FusedSystem:
             self.p[lay.params[li]], width, what, fired,
         )
 
-    def _lower(self, hitting: frozenset[int]) -> tuple[list[Any], list[Any], list[Any]]:
+    def _lower(
+        self, hitting: frozenset[int], given: Optional[dict[int, Any]] = None
+    ) -> tuple[list[Any], list[Any], list[Any]]:
         """Signals, held values and discrete states after the events of ``hitting``.
 
         Periodic leaves of a hitting rate compute their outputs from their inputs
         (in the sorted order, so they see the new outputs of blocks before them)
         and their updates; all other periodic leaves give their held outputs.
+        ``given`` maps signals computed outside (the outputs of non-symbolic
+        blocks) to the symbols that stand for them; those leaves keep their
+        discrete state (it is updated outside too).
         """
         flat, lay = self.flat, self.layout
+        given = given or {}
         sig: list[Any] = [None] * len(flat.signals)
         held = [self.held[lay.held[sid]] for sid in lay.held_signals]
         held_index = {sid: k for k, sid in enumerate(lay.held_signals)}
@@ -338,6 +344,11 @@ class FusedSystem:
             leaf = flat.leaves[s.leaf]
             if leaf.is_periodic and leaf.rate not in hitting:
                 sig[sid] = self.held[lay.held[sid]]
+                continue
+            if sid in given:
+                sig[sid] = given[sid]
+                if leaf.is_periodic:
+                    held[held_index[sid]] = sig[sid]
                 continue
             if not leaf.block.symbolic:
                 raise BlockDefinitionError(
@@ -351,7 +362,8 @@ class FusedSystem:
         xd = []
         for leaf in flat.leaves:
             own = self.xd[lay.xd[leaf.index]]
-            if leaf.is_periodic and leaf.rate in hitting and leaf.block.update_callback is not None:
+            if (leaf.is_periodic and leaf.rate in hitting and leaf.block.update_callback is not None
+                    and leaf.block.symbolic):
                 own = self._call(leaf.block.update_callback, leaf.index, sig, own.shape[0], "update")
             xd.append(own)
         return sig, held, xd
@@ -376,6 +388,43 @@ class FusedSystem:
                 ["t", "xc", "xd", "held", "hist", "p", "ext"], ["signals", "xd_next", "held_next"],
             )
         return self._events[hitting]
+
+    def opaque_hit_fn(self, hitting: frozenset[int]) -> Optional[tuple[ca.Function, list[int]]]:
+        """:meth:`event_fn` for a hit that involves non-symbolic periodic blocks.
+
+        Their outputs are computed outside and passed in as the extra argument
+        ``given`` (the signals listed, concatenated), and their discrete updates
+        are left to the caller: ``f(t, xc, xd, held, hist, p, ext, given) ->
+        (signals, xd_next, held_next)``. None when an output of such a block
+        feeds through an input (it needs values the function computes).
+        """
+        hitting = frozenset(hitting)
+        key = ("opaque", hitting)
+        if key not in self._events:
+            flat = self.flat
+            sids = [
+                sid for leaf in flat.leaves if leaf.is_periodic and leaf.rate in hitting and not leaf.block.symbolic
+                for sid in leaf.output_signals
+            ]
+            if any(flat.leaves[flat.signals[sid].leaf].block.outputs[flat.signals[sid].port].depends_on for sid in sids):
+                self._events[key] = None  # type: ignore[assignment]
+            else:
+                width = sum(flat.signals[sid].width for sid in sids)
+                given_sym = ca.SX.sym("given", width)
+                given, off = {}, 0
+                for sid in sids:
+                    w = flat.signals[sid].width
+                    given[sid] = given_sym[off:off + w]
+                    off += w
+                sig, held, xd = self._lower(hitting, given)
+                tag = "_".join(str(r) for r in sorted(hitting)) or "none"
+                args = [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext, given_sym]
+                fn = self._function(
+                    f"blockrc_hit_{tag}", args, [_stack(sig), _stack(xd), _stack(held)],
+                    ["t", "xc", "xd", "held", "hist", "p", "ext", "given"], ["signals", "xd_next", "held_next"],
+                )
+                self._events[key] = (fn, sids)  # type: ignore[assignment]
+        return self._events[key]  # type: ignore[return-value]
 
     @staticmethod
     def _function(name: str, args: list[Any], outs: list[Any], names: list[str], out_names: list[str]) -> ca.Function:

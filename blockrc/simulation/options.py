@@ -11,6 +11,11 @@ from ..errors import ParameterError
 
 #: Paths a diagram can be simulated on.
 PATHS = ("auto", "compiled", "interpreted")
+#: What ``record_nodes`` accepts.
+RECORD_NODES = ("auto", "all", "ends")
+#: With ``record_nodes="auto"``, intervals shorter than this fraction of the run
+#: (stop time minus start time) are recorded by their two ends.
+SHORT_INTERVAL_FRACTION = 1e-3
 #: Methods of the compiled path (CVODES; ``rk4`` compiles the whole run), any case.
 COMPILED_METHODS = ("bdf", "adams", "rk4")
 #: Methods of ``scipy.integrate.solve_ivp`` (the interpreted path), spelled as scipy spells them.
@@ -65,6 +70,15 @@ class SimulationOptions:
         consecutive state-event instants are each closer than ``zeno_gap_s`` to
         the one before (Zeno behaviour, chattering; rule E6).
 
+    record_nodes : {"auto", "all", "ends"}
+        Which points of an integration interval the result keeps: ``"all"``
+        its ``nodes`` Chebyshev-Lobatto nodes, ``"ends"`` its two ends (dense
+        output between them is then linear). ``"auto"`` (default) keeps the ends
+        only where nothing is lost or the interval is short: when no signal
+        varies inside the interval (no continuous state and no signal depending
+        on time: e.g. a Co-Simulation FMU between its steps), or when the
+        interval is shorter than :data:`SHORT_INTERVAL_FRACTION` of the run (a
+        fast sample rate). The delay history always uses every node.
     record : sequence of str, optional
         The signals the result keeps: exported outputs or block outputs
         ``path.port``. Default ``None``: every signal. The whole-run path
@@ -95,8 +109,12 @@ class SimulationOptions:
     max_event_iterations: int = 100
     zeno_gap_s: float = 1e-9
     zeno_events: int = 20
+    record_nodes: str = "auto"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.record_nodes, str) or self.record_nodes not in RECORD_NODES:
+            raise ParameterError("unknown choice of recorded nodes", parameter="record_nodes",
+                                 expected="'auto', 'all' or 'ends'", found=repr(self.record_nodes))
         if self.record is not None:
             names = (self.record,) if isinstance(self.record, str) else tuple(self.record)
             if not names or not all(isinstance(n, str) and n for n in names):

@@ -57,6 +57,9 @@ class RunState:
         Number of consecutive state-event instants closer than the Zeno gap.
     last_state_event : float
         Time of the last state-event instant (``-inf``: none).
+    hit_rates : frozenset of int
+        The rates that had a sample hit in this run (a copy starts with none: the
+        blocks of a continued run meet their run resources first).
     """
 
     t: float
@@ -77,6 +80,7 @@ class RunState:
     short_gaps: int = 0
     last_state_event: float = float("-inf")
     resources: list[Any] = field(default_factory=list)
+    hit_rates: frozenset[int] = frozenset()
 
     def copy(self) -> "RunState":
         """An independent copy (arrays and histories copied; no run resources)."""
@@ -88,6 +92,7 @@ class RunState:
             tracks=[HistoryTrack(tr.width, tr.nodes, tr.initial, list(tr.starts), list(tr.pieces)) for tr in self.tracks],
             breaks=list(self.breaks), signs=self.signs.copy(), next_times=self.next_times.copy(),
             pending=None if self.pending is None else self.pending.copy(), resources=[],
+            hit_rates=frozenset(),
         )
 
 

@@ -47,7 +47,7 @@ from .evaluation import FusedSystem, NumericSystem
 from .event_record import Event
 from .history import HistoryTrack, fit
 from .interrupts import InterruptGuard
-from .options import SimulationOptions
+from .options import SHORT_INTERVAL_FRACTION, SimulationOptions
 from .recording import recorded_signals
 from .result import SimulationResult
 from .run_state import RunState
@@ -171,6 +171,8 @@ class Simulator:
         self.result.engine = self.engine.name
         self.result.recorded = recorded_signals(flat, options.record)
         self._state: Optional[RunState] = None
+        #: The length of the run asked for last (recording of short intervals).
+        self._span_s = 0.0
         self._closed = False
         self._finalizer: Optional[weakref.finalize] = None
         #: The request of a block that ended the run early, if one did.
@@ -306,6 +308,7 @@ class Simulator:
         """Process the events due now; the next interval ``(ta, tb)`` to integrate,
         or None when the run has reached ``stop``."""
         st = self.state
+        self._span_s = float(stop) - float(self.initial_context.time)
         t = st.t
         after = None
         for _ in range(self.options.max_event_iterations):
@@ -347,10 +350,21 @@ class Simulator:
         st = self.state
         return IntervalData(st.xd, st.held, self.history_vector(ta, tb), st.p, st.ext, st.resources or None)
 
+    def records_ends_only(self, ta: float, tb: float) -> bool:
+        """Whether the interval ``[ta, tb]`` is recorded by its two ends only
+        (``SimulationOptions.record_nodes``)."""
+        choice = self.options.record_nodes
+        if choice != "auto":
+            return choice == "ends"
+        if self.engine.constant_between_events:
+            return True
+        span = self._span_s
+        return span > 0 and tb - ta < SHORT_INTERVAL_FRACTION * span
+
     def integrate(self, ta: float, tb: float, data: IntervalData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Integrate from the current state over ``[ta, tb]``: ``(times, xc, signals)``."""
         try:
-            return self.engine.integrate(ta, tb, self.state.xc, data)
+            return self.engine.integrate(ta, tb, self.state.xc, data, self.records_ends_only(ta, tb))
         except SolverError as exc:
             self._diagnose(ta, tb, data)
             self._keep_reachable(ta, tb, data, exc)
@@ -383,13 +397,16 @@ class Simulator:
     def accept(self, ta: float, tb: float, data: IntervalData, times: np.ndarray, xs: np.ndarray, sig: np.ndarray) -> None:
         """Record an integrated interval and move the run to its end."""
         lay, st = self.layout, self.state
-        if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(xs))):
+        ends = self.records_ends_only(ta, tb) and len(times) > 2
+        kept = (times[[0, -1]], xs[[0, -1]], sig[[0, -1]]) if ends else (times, xs, sig)
+        inner = sig[:, self.engine.delayed_columns] if ends else sig
+        if not (np.all(np.isfinite(kept[2])) and np.all(np.isfinite(inner)) and np.all(np.isfinite(xs))):
             self._diagnose(ta, tb, data)
             raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
         if st.final_point:  # the next interval starts with the same values
             self.result.drop_last()
             st.final_point = False
-        self.result.append(times, xs, sig)
+        self.result.append(*kept)
         st.xc = xs[-1].copy()
         st.t = tb
         st.events_done = False
@@ -667,8 +684,44 @@ class NumericBackend:
                 st.xd, st.held = xd, held
             else:
                 sig = None  # evaluate block by block: names the block that produced NaN
+        elif sim.fused is not None and hitting <= st.hit_rates:
+            sig = self._hit_partly_fused(t, hitting, hist)
         if sig is None:
             sig = self._hit_numeric(t, hitting, hist)
+        st.hit_rates = st.hit_rates | hitting
+        return sig
+
+    def _hit_partly_fused(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> Optional[np.ndarray]:
+        """A hit with non-symbolic periodic blocks in one fused call: their outputs
+        (no feedthrough) before it, their updates after it. None where that does not
+        apply (an output feeds through; a value is not finite: block by block names it)."""
+        sim = self.sim
+        st, lay, fused = sim.state, sim.layout, sim.fused
+        assert fused is not None and isinstance(sim.engine, CompiledEngine)
+        plan = sim.engine.opaque_hit_function(hitting)
+        if plan is None:
+            return None
+        fn, sids, leaves = plan
+        res = st.resources or None
+        given = []
+        for sid in sids:
+            s = sim.flat.signals[sid]
+            li = s.leaf
+            given.append(sim.numeric.leaves[li].output(
+                s.port, t, np.zeros(0), st.xd[lay.xd[li]], [], st.p[lay.params[li]], res[li] if res else None
+            ))
+        out = fn(t, st.xc, st.xd, st.held, hist, st.p, st.ext, np.concatenate(given) if given else np.zeros(0))
+        sig, xd, held = (np.asarray(v).reshape(-1) for v in out)
+        if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(xd))):
+            return None
+        old_xd = st.xd
+        st.held = held  # the outputs of this hit stand even if an update ends the run
+        for li in leaves:
+            u = sim.numeric.leaf_inputs(li, t, sig, hist)
+            xd[lay.xd[li]] = sim.numeric.leaves[li].update(
+                t, np.zeros(0), old_xd[lay.xd[li]], u, st.p[lay.params[li]], res[li] if res else None
+            )
+        st.xd = xd
         return sig
 
     def _hit_numeric(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:

@@ -80,7 +80,7 @@ def test_compiled_events_call_no_python_per_integrator_step():
     traced = CountingBall.calls
     sim.advance_to(3.0)
     assert len(state_events(sim.result)) == 6
-    assert sim.engine.integrator.stats()["nsteps"] > 5
+    assert sim.engine.integrator_stats()["nsteps"] > 5
     assert CountingBall.calls == traced
 
 

@@ -66,7 +66,7 @@ def test_compiled_path_calls_no_python_per_integrator_step():
     sim.advance_to(0.0)  # builds the fused function: the callbacks are traced here
     traced = Pendulum.calls
     sim.advance_to(5.0)
-    steps = sim.engine.integrator.stats()["nsteps"]
+    steps = sim.engine.integrator_stats()["nsteps"]
     assert steps > 5  # CVODES took many steps in the last interval alone
     assert Pendulum.calls == traced  # and the Python callback was never called
     # a Python (non-symbolic) block on the interpreted path, by contrast, runs at every RHS evaluation
