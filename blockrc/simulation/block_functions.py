@@ -9,6 +9,7 @@ the Python callback is called with numpy arrays.
 from __future__ import annotations
 
 import re
+from types import MappingProxyType
 from typing import Any, Callable, Optional
 
 import casadi as ca
@@ -17,6 +18,7 @@ import numpy as np
 from ..errors import BlockDefinitionError, BlockrcError, NonFiniteValueError, SymbolicError
 from ..framework.block import BlockState
 from ..framework.flat import Leaf
+from .fast_call import BufferedFunction
 from ..framework.layout import Layout
 
 
@@ -138,13 +140,15 @@ class NumericLeaf:
                     f"{what} uses a symbol that is not one of its arguments", block=leaf.path, found=str(exc)[:200]
                 ) from exc
 
+            fast = BufferedFunction(fn)
+
             def call(
                 t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None,
                 fired: Optional[np.ndarray] = None,
             ) -> np.ndarray:
                 if fired is None:
-                    return np.asarray(fn(t, xc, xd, *u, p)).reshape(-1)
-                return np.asarray(fn(t, xc, xd, *u, p, fired)).reshape(-1)
+                    return fast(t, xc, xd, *u, p)[0].reshape(-1)
+                return fast(t, xc, xd, *u, p, fired)[0].reshape(-1)
 
             call.function = fn  # type: ignore[attr-defined]
             return call
@@ -186,7 +190,7 @@ class NumericLeaf:
             if key != last[0]:
                 frozen = np.array(p, dtype=float)
                 frozen.flags.writeable = False
-                last[0], last[1] = key, layout.unpack_params(leaf.index, frozen)
+                last[0], last[1] = key, MappingProxyType(layout.unpack_params(leaf.index, frozen))
             return last[1]
 
         def make(cb: Callable[..., Any], width: int, what: str) -> Callable[..., np.ndarray]:
@@ -194,10 +198,10 @@ class NumericLeaf:
                 t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None,
                 fired: Optional[np.ndarray] = None,
             ) -> np.ndarray:
-                params = dict(unpacked(p))
+                params = unpacked(p)  # read-only: a callback cannot change what the next call sees
                 try:
                     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                        value = cb(t, BlockState(xc, xd, res, fired), tuple(u), params)
+                        value = cb(t, BlockState(xc, xd, res, fired), u if type(u) is tuple else tuple(u), params)
                 except BlockrcError as exc:
                     _locate(exc, leaf)
                     raise
@@ -222,7 +226,7 @@ class NumericLeaf:
         self, j: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None
     ) -> np.ndarray:
         y = self._outputs[j](t, xc, xd, u, p, res)
-        if not np.all(np.isfinite(y)):
+        if not np.isfinite(y).all():
             port = self.leaf.block.outputs[j].name
             raise NonFiniteValueError(
                 "block output is not finite", block=self.leaf.path, port=port, time=t, found=y,
@@ -235,7 +239,7 @@ class NumericLeaf:
     ) -> np.ndarray:
         assert self._derivative is not None
         d = self._derivative(t, xc, xd, u, p, res)
-        if not np.all(np.isfinite(d)):
+        if not np.isfinite(d).all():
             raise NonFiniteValueError(
                 "state derivative is not finite", block=self.leaf.path, time=t, found=d,
                 hint="check the block's inputs and parameters at this time",
@@ -248,14 +252,14 @@ class NumericLeaf:
         if self._update is None:
             return xd
         xd_new = self._update(t, xc, xd, u, p, res)
-        if not np.all(np.isfinite(xd_new)):
+        if not np.isfinite(xd_new).all():
             raise NonFiniteValueError("discrete update is not finite", block=self.leaf.path, time=t, found=xd_new)
         return xd_new
 
     def guard(self, k: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None) -> np.ndarray:
         """Values of witness ``k``'s guard."""
         g = self._guards[k](t, xc, xd, u, p, res)
-        if not np.all(np.isfinite(g)):
+        if not np.isfinite(g).all():
             name = self.leaf.block.witnesses[k].name
             raise NonFiniteValueError("witness value is not finite", block=self.leaf.path, found=f"{name}: {g}", time=t)
         return g
@@ -269,7 +273,7 @@ class NumericLeaf:
         new_xc = reset(t, xc, xd, u, p, res, fired) if reset is not None else xc
         new_xd = update(t, xc, xd, u, p, res, fired) if update is not None else xd
         for what, v in (("reset", new_xc), ("update", new_xd)):
-            if not np.all(np.isfinite(v)):
+            if not np.isfinite(v).all():
                 raise NonFiniteValueError(f"event {what} is not finite", block=self.leaf.path, time=t, found=v)
         return new_xc, new_xd
 

@@ -98,8 +98,6 @@ class CompiledEngine:
         if self.delayed_columns.size:
             rows = fused.signals_fn(*args)[self.delayed_columns.tolist()]
             self._delayed = BufferedFunction(ca.Function("blockrc_delayed", args, [rows]).map(k))
-        #: Whether no signal varies between events (no continuous state, nothing depends on time).
-        self.constant_between_events = layout.nx == 0 and not ca.depends_on(fused.signals_fn(*args), fused.t)
         self._advance: Optional[BufferedFunction] = None
         self._advance_point: Optional[BufferedFunction] = None
         if layout.nx and method != "rk4":  # rk4 runs are unrolled (blockrc.simulation.unrolled)
@@ -283,8 +281,6 @@ class InterpretedEngine:
         self.options = options
         self.nodes = unit_nodes(options.nodes)
         self.delayed_columns = delayed_columns(layout)
-        #: Whether no signal varies between events (not known block by block: False).
-        self.constant_between_events = False
         #: A bound on right-hand-side evaluations per solve (None: no bound).
         self.max_evaluations: Optional[int] = None
 

@@ -221,6 +221,12 @@ class FusedSystem:
         self.signals_fn = self._function("blockrc_signals", args, [_stack(sig)], names, ["signals"])
         self.ode_fn = self._function("blockrc_ode", args, [xdot], names, ["xdot"])
 
+    @property
+    def constant_between_events(self) -> bool:
+        """Whether no signal varies between events: no continuous state, and no
+        signal depends on time directly."""
+        return self.layout.nx == 0 and not ca.depends_on(_stack(self._continuous_signals), self.t)
+
     # ------------------------------------------------------------ events
     @property
     def has_events(self) -> bool:

@@ -167,6 +167,15 @@ class Simulator:
         # sample hits are fused when every periodic block is symbolic too (else block by block in Python)
         self.fused_hits = self.fused is not None and all(leaf.block.symbolic for leaf in flat.leaves)
         self.has_events = bool(lay.n_witness or lay.n_time_events)
+        #: No signal varies between events (known when every non-periodic block is symbolic).
+        self.constant_between_events = lay.nx == 0 and compiled_available(diagram) and _cached(
+            diagram, ("fused", options.nodes), lambda: FusedSystem(flat, lay)
+        ).constant_between_events
+        #: Nothing happens between sample hits (no continuous state, no signal that
+        #: depends on time, no events or delays): the run goes from hit to hit.
+        self.holds_between_hits = bool(
+            self.constant_between_events and not self.has_events and not lay.delays
+        )
         self.result = SimulationResult(flat, lay)
         self.result.engine = self.engine.name
         self.result.recorded = recorded_signals(flat, options.record)
@@ -232,7 +241,10 @@ class Simulator:
                 try:
                     while (span := self.next_interval(stop)) is not None:
                         guard.check()
-                        self.backend.interval(*span)
+                        if self.holds_between_hits:
+                            self.backend.hold(*span, stop, guard)
+                        else:
+                            self.backend.interval(*span)
                 except SimulationTerminated as end:
                     self._terminate(end, stop)
         except (SimulationError, KeyboardInterrupt) as exc:
@@ -356,7 +368,7 @@ class Simulator:
         choice = self.options.record_nodes
         if choice != "auto":
             return choice == "ends"
-        if self.engine.constant_between_events:
+        if self.constant_between_events:
             return True
         span = self._span_s
         return span > 0 and tb - ta < SHORT_INTERVAL_FRACTION * span
@@ -385,7 +397,7 @@ class Simulator:
             exc.context["reached"] = f"t = {ta!r} s"
             return
         t_end, (times, xs, sig) = kept
-        if np.all(np.isfinite(xs)) and np.all(np.isfinite(sig)):
+        if np.isfinite(xs).all() and np.isfinite(sig).all():
             self.accept(ta, t_end, data, times, xs, sig)
         exc.context["reached"] = f"t = {t_end!r} s (fails before {hi!r} s)"
         exc.context["state"] = np.array2string(xs[-1][:6], precision=4)
@@ -400,7 +412,7 @@ class Simulator:
         ends = self.records_ends_only(ta, tb) and len(times) > 2
         kept = (times[[0, -1]], xs[[0, -1]], sig[[0, -1]]) if ends else (times, xs, sig)
         inner = sig[:, self.engine.delayed_columns] if ends else sig
-        if not (np.all(np.isfinite(kept[2])) and np.all(np.isfinite(inner)) and np.all(np.isfinite(xs))):
+        if not (np.isfinite(kept[2]).all() and np.isfinite(inner).all() and np.isfinite(xs).all()):
             self._diagnose(ta, tb, data)
             raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
         if st.final_point:  # the next interval starts with the same values
@@ -519,6 +531,9 @@ class NumericBackend:
 
     def __init__(self, sim: Simulator) -> None:
         self.sim = sim
+        self._plans: dict[frozenset[int], Any] = {}
+        #: The only rate's set, when the diagram has one rate (every hit is a hit of it).
+        self._one_rate: Optional[frozenset[int]] = frozenset({0}) if len(sim.flat.rates) == 1 else None
 
     # ------------------------------------------------------------ start
     def start(self) -> None:
@@ -596,7 +611,7 @@ class NumericBackend:
         sim = self.sim
         st, lay = sim.state, sim.layout
         _, xc, xd = sim.engine.apply_actions(t, st.xc, self._data(), fired, timed)
-        if not (np.all(np.isfinite(xc)) and np.all(np.isfinite(xd))):
+        if not (np.isfinite(xc).all() and np.isfinite(xd).all()):
             raise NonFiniteValueError("an event reset or update is not finite", time=t)
         st.xc, st.xd = xc, xd
         for slot in lay.witnesses:
@@ -665,10 +680,12 @@ class NumericBackend:
         sim = self.sim
         st, flat, clock = sim.state, sim.flat, sim.flat.clock
         t = clock.to_time(tick)
-        hitting = frozenset(r for r in range(len(flat.rates)) if clock.hits(r, tick))
-        sig = self.sample_hit(t, hitting, sim.history_vector(t, t))
+        rates = range(len(flat.rates))
+        hitting = self._one_rate or frozenset(r for r in rates if clock.hits(r, tick))
+        hist = sim.history_vector(t, t) if sim.layout.delays else _EMPTY
+        sig = self.sample_hit(t, hitting, hist)
         sim.result.events.append(Event(t))
-        st.next_tick = min(clock.next_hit(r, tick + 1) for r in range(len(flat.rates)))
+        st.next_tick = clock.next_hit(0, tick + 1) if self._one_rate else min(clock.next_hit(r, tick + 1) for r in rates)
         return sig
 
     def sample_hit(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
@@ -680,11 +697,11 @@ class NumericBackend:
             assert isinstance(sim.engine, CompiledEngine)
             out = sim.engine.event_function(hitting)(t, st.xc, st.xd, st.held, hist, st.p, st.ext)
             sig, xd, held = (np.asarray(v).reshape(-1) for v in out)
-            if np.all(np.isfinite(sig)) and np.all(np.isfinite(xd)):
+            if np.isfinite(sig).all() and np.isfinite(xd).all():
                 st.xd, st.held = xd, held
             else:
                 sig = None  # evaluate block by block: names the block that produced NaN
-        elif sim.fused is not None and hitting <= st.hit_rates:
+        elif sim.fused is not None and hitting <= st.hit_rates:  # (a first hit meets its run resources block by block)
             sig = self._hit_partly_fused(t, hitting, hist)
         if sig is None:
             sig = self._hit_numeric(t, hitting, hist)
@@ -696,33 +713,47 @@ class NumericBackend:
         (no feedthrough) before it, their updates after it. None where that does not
         apply (an output feeds through; a value is not finite: block by block names it)."""
         sim = self.sim
-        st, lay, fused = sim.state, sim.layout, sim.fused
-        assert fused is not None and isinstance(sim.engine, CompiledEngine)
-        plan = sim.engine.opaque_hit_function(hitting)
+        st = sim.state
+        plan = self._plans.get(hitting)
         if plan is None:
+            plan = self._plans[hitting] = self._plan_partly_fused(hitting)
+        if not plan:
             return None
-        fn, sids, leaves = plan
+        fn, outputs, updates = plan
         res = st.resources or None
-        given = []
+        xd, p = st.xd, st.p
+        given = [  # no feedthrough: the inputs are not known yet (NaN, as block by block)
+            num.output(port, t, _EMPTY, xd[xs], unknown, p[ps], res[li] if res else None)
+            for num, port, li, xs, ps, unknown in outputs
+        ]
+        sig, xd_next, held = fn(t, st.xc, xd, st.held, hist, p, st.ext, np.concatenate(given) if given else _EMPTY)
+        if not (np.isfinite(sig).all() and np.isfinite(xd_next).all()):
+            return None
+        st.held = held  # the outputs of this hit stand even if an update ends the run
+        for num, li, xs, ps in updates:
+            u = sim.numeric.leaf_inputs(li, t, sig, hist)
+            xd_next[xs] = num.update(t, _EMPTY, xd[xs], u, p[ps], res[li] if res else None)
+        st.xd = xd_next
+        return sig
+
+    def _plan_partly_fused(self, hitting: frozenset[int]) -> Any:
+        """What :meth:`_hit_partly_fused` calls for the rates ``hitting`` (None: it does not apply)."""
+        sim = self.sim
+        lay = sim.layout
+        assert isinstance(sim.engine, CompiledEngine)
+        made = sim.engine.opaque_hit_function(hitting)
+        if made is None:
+            return None
+        fn, sids, leaves = made
+        outputs = []
         for sid in sids:
             s = sim.flat.signals[sid]
-            li = s.leaf
-            given.append(sim.numeric.leaves[li].output(
-                s.port, t, np.zeros(0), st.xd[lay.xd[li]], [], st.p[lay.params[li]], res[li] if res else None
-            ))
-        out = fn(t, st.xc, st.xd, st.held, hist, st.p, st.ext, np.concatenate(given) if given else np.zeros(0))
-        sig, xd, held = (np.asarray(v).reshape(-1) for v in out)
-        if not (np.all(np.isfinite(sig)) and np.all(np.isfinite(xd))):
-            return None
-        old_xd = st.xd
-        st.held = held  # the outputs of this hit stand even if an update ends the run
-        for li in leaves:
-            u = sim.numeric.leaf_inputs(li, t, sig, hist)
-            xd[lay.xd[li]] = sim.numeric.leaves[li].update(
-                t, np.zeros(0), old_xd[lay.xd[li]], u, st.p[lay.params[li]], res[li] if res else None
-            )
-        st.xd = xd
-        return sig
+            leaf = sim.flat.leaves[s.leaf]
+            widths = list(leaf.input_widths) + [leaf.input_widths[d.port_index] for d in leaf.block.delayed_inputs]
+            unknown = tuple(np.full(w, np.nan) for w in widths)
+            outputs.append((sim.numeric.leaves[s.leaf], s.port, s.leaf, lay.xd[s.leaf], lay.params[s.leaf], unknown))
+        updates = [(sim.numeric.leaves[li], li, lay.xd[li], lay.params[li]) for li in leaves]
+        return fn, outputs, updates
 
     def _hit_numeric(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
         sim = self.sim
@@ -742,6 +773,33 @@ class NumericBackend:
             xdv[lay.xd[i]] = x
         st.xd = xdv
         return sig
+
+    def hold(self, ta: float, tb: float, stop: float, guard: Any = None) -> None:
+        """Go from hit to hit while nothing happens between them (the simulator's
+        ``holds_between_hits``): record each interval ``[t_k, t_k+1]`` with the
+        signals just after the hit at ``t_k``, from ``ta`` until ``stop`` or an
+        instant that is not a sample hit."""
+        sim = self.sim
+        st, clock, result = sim.state, sim.flat.clock, sim.result
+        sig = self.signals_now()
+        empty = np.zeros((2, 0))
+        while True:
+            if st.final_point:  # the next interval starts with the same values
+                result.drop_last()
+                st.final_point = False
+            rows = np.empty((2, sig.shape[0]))
+            rows[:] = sig
+            result.append(np.array([ta, tb]), empty, rows)
+            st.t = tb
+            st.events_done = False
+            tick = st.next_tick
+            if tb >= stop or tick is None or clock.to_time(tick) != tb:
+                return
+            if guard is not None:
+                guard.check()
+            sig = self._hit(tick)
+            st.events_done = True
+            ta, tb = tb, min(stop, clock.to_time(st.next_tick)) if st.next_tick is not None else stop
 
     def record_final(self, t: float, signals: np.ndarray) -> None:
         sim = self.sim
@@ -788,6 +846,9 @@ class NumericBackend:
                 return
             st.signs = signs
         sim.accept(ta, tb, data, times, xs, sig)
+
+
+_EMPTY = np.zeros(0)
 
 
 def _close_all(opened: list[tuple[Any, Any]]) -> None:

@@ -214,7 +214,7 @@ class FmuBlockBase(LeafBlock):
                 "an FMU parameter or start value must be numeric", block=self.name, fmu=self.archive.label,
                 parameter=key, expected=f"{width} finite number(s)", found=repr(value)[:80],
             ) from exc
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise ParameterError("an FMU parameter or start value must be finite", block=self.name,
                                  fmu=self.archive.label, parameter=key, found=arr.tolist()[:8])
         if arr.size == 1 and width > 1:
