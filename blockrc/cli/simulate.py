@@ -54,6 +54,9 @@ PROGRESS_STEPS = 100
 PROGRESS_LINE_EVERY_S = 10.0
 #: A CSV estimated larger than this gets a warning before it is written [bytes].
 LARGE_CSV_BYTES = 100_000_000
+#: results.csv keeps every recorded sample up to this many rows; a longer run is
+#: written on a uniform grid of about this many rows (``--output-interval-s``).
+CSV_ROWS_BY_DEFAULT = 20_000
 #: File name of the results kept by an interrupted run.
 PARTIAL_CSV = "results.partial.csv"
 
@@ -90,6 +93,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--signals", metavar="A,B", type=_comma_list,
         help="signals to print and plot: exported outputs or 'path.port' (default: the model's SIGNALS, "
         "else the exported outputs)",
+    )
+    parser.add_argument(
+        "--output-interval-s", type=float, metavar="DT", default=None,
+        help="rows of results.csv every DT seconds (default: every recorded sample, or a grid of about "
+        f"{CSV_ROWS_BY_DEFAULT} rows on multiples of the fastest sample period when there are more; 0: every sample)",
     )
     parser.add_argument(
         "--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -154,12 +162,17 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     clock = _lap(steps, "run", clock)
 
     columns = _csv_columns(diagram.flat, result)
-    size = estimated_csv_bytes(result, columns)
+    grid = output_grid(result, diagram.flat, args.output_interval_s)
+    rows = len(result.time) if grid is None else len(grid)
+    size = estimated_csv_bytes(result, columns) * rows // max(1, len(result.time))
+    if grid is not None and args.output_interval_s is None:
+        print(f"note: results.csv has {rows} rows, every {grid[1] - grid[0]:g} s (of {len(result.time)} recorded "
+              "samples; --output-interval-s 0 writes them all)", file=sys.stderr, flush=True)
     if size > LARGE_CSV_BYTES:
         print(f"warning: {out / 'results.csv'} will be about {size / 1e6:.0f} MB "
-              f"({len(result.time)} rows x {1 + sum(result[c].shape[1] for c in columns)} columns); writing it",
+              f"({rows} rows x {1 + sum(result[c].shape[1] for c in columns)} columns); writing it",
               file=sys.stderr, flush=True)
-    csv_path = result.to_csv(out / "results.csv", columns)
+    csv_path = result.to_csv(out / "results.csv", columns, grid)
     plot_path = out / "plot.png"
     result.plot(list(signals), path=plot_path)
     _lap(steps, "writing", clock)
@@ -238,6 +251,39 @@ class ProgressLines:
         left = elapsed * (1 - done) / done if done > 0 else float("nan")
         print(f"progress  t = {t:.4g} of {self.stop:.4g} s ({100 * done:.0f} %), {elapsed:.0f} s elapsed, "
               f"about {left:.0f} s left", file=self.file, flush=True)
+
+
+def output_grid(result: SimulationResult, flat: FlatSystem, interval_s: Optional[float]) -> Optional[np.ndarray]:
+    """The instants of the rows of results.csv (None: every recorded sample).
+
+    ``interval_s`` > 0 gives a grid with that step from the run's start, ending
+    with the run's end; 0 every sample; None every sample up to
+    :data:`CSV_ROWS_BY_DEFAULT` rows, else a grid of about that many rows whose
+    step is a multiple of the fastest sample period (so rows land on sample
+    instants, just after them).
+    """
+    t = result.time
+    if t.size == 0:
+        return None
+    start, end = float(t[0]), float(t[-1])
+    if interval_s is not None and not (np.isfinite(interval_s) and interval_s >= 0):
+        raise CommandLineError("the output interval must be a number >= 0", option="--output-interval-s",
+                               expected="seconds between rows (0: every recorded sample)", found=interval_s)
+    if interval_s == 0 or end <= start:
+        return None
+    if interval_s is None:
+        if t.size <= CSV_ROWS_BY_DEFAULT:
+            return None
+        step = (end - start) / CSV_ROWS_BY_DEFAULT
+        periods = [float(r.period) for r in flat.rates]
+        if periods:
+            fastest = min(periods)
+            step = fastest * np.ceil(step / fastest)
+    else:
+        step = float(interval_s)
+    n = int(np.floor((end - start) / step * (1 + 1e-12)))
+    grid = start + step * np.arange(n + 1)
+    return grid if grid[-1] >= end else np.append(grid, end)
 
 
 def estimated_csv_bytes(result: SimulationResult, names: Sequence[str], sample_rows: int = 64) -> int:

@@ -62,6 +62,7 @@ class HistoryTrack:
     initial: Optional[Callable[[float], Any]]
     starts: list[float] = field(default_factory=list)
     pieces: list[tuple[float, float, np.ndarray]] = field(default_factory=list)
+    _vectors: dict[tuple[float, float], np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 
     def add(self, a: float, b: float, coefs: np.ndarray) -> None:
         """Append the piece [a, b] (must start at or after the last one's start)."""
@@ -83,6 +84,11 @@ class HistoryTrack:
                 values = np.broadcast_to(values.reshape(self.nodes, -1), (self.nodes, self.width)).copy()
         self.add(a, b, fit(values))
 
+    def replace_pieces(self, pieces: list[tuple[float, float, Any]]) -> None:
+        """Put ``pieces`` (same starts) in place of the recorded ones."""
+        self.pieces[:] = pieces
+        self._vectors.clear()
+
     def piece_at(self, t: float) -> tuple[float, float, np.ndarray]:
         """The piece containing ``t`` (the last one starting at or before it)."""
         i = bisect.bisect_right(self.starts, t) - 1
@@ -93,9 +99,14 @@ class HistoryTrack:
         return evaluate(a, b, coefs, t)
 
     def parameter_vector(self, t_mid: float) -> np.ndarray:
-        """``[a, b, coefficients (width-major)]`` of the piece at ``t_mid``."""
-        a, b, coefs = self.piece_at(t_mid)
-        return np.concatenate(([a, b], coefs.T.reshape(-1)))
+        """``[a, b, coefficients (width-major)]`` of the piece at ``t_mid`` (made once per piece)."""
+        i = max(bisect.bisect_right(self.starts, t_mid) - 1, 0)
+        a, b, coefs = self.pieces[i]
+        key = (a, b)
+        vector = self._vectors.get(key)
+        if vector is None:
+            vector = self._vectors[key] = np.concatenate(([a, b], coefs.T.reshape(-1)))
+        return vector
 
     def forget_before(self, t: float) -> None:
         """Drop pieces that end before ``t`` (they can no longer be read)."""
@@ -103,6 +114,8 @@ class HistoryTrack:
         while keep < len(self.pieces) - 1 and self.pieces[keep][1] < t:
             keep += 1
         if keep:
+            for a, b, _ in self.pieces[:keep]:
+                self._vectors.pop((a, b), None)
             del self.pieces[:keep]
             del self.starts[:keep]
 

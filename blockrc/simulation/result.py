@@ -45,6 +45,7 @@ class SimulationResult:
         self._x: list[np.ndarray] = []
         self._s: list[np.ndarray] = []
         self._cache: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
+        self._piece_rows: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         self.events: list[float] = []
         self.engine = ""
         #: Ids of the recorded signals (``SimulationOptions.record``); None: every signal.
@@ -63,13 +64,13 @@ class SimulationResult:
             columns[sid] = slice(off, off + width)
             off += width
         self._columns, self._width = columns, off
-        self._cache = None
+        self._cache = self._piece_rows = None
 
     def append(self, times: np.ndarray, xc: np.ndarray, signals: np.ndarray) -> None:
         self._t.append(times)
         self._x.append(xc)
         self._s.append(signals)
-        self._cache = None
+        self._cache = self._piece_rows = None
 
     @property
     def empty(self) -> bool:
@@ -80,7 +81,7 @@ class SimulationResult:
         """Remove the last recorded segment."""
         for seq in (self._t, self._x, self._s):
             seq.pop()
-        self._cache = None
+        self._cache = self._piece_rows = None
 
     def _arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._cache is None:
@@ -227,22 +228,29 @@ class SimulationResult:
                 expected=f"times in [{first:g}, {last:g}] s", found=f"{bad.size} time(s), e.g. {bad[0]:g} s",
                 hint="simulate longer, or sample inside the run",
             )
-        starts = np.array([seg[0] for seg in self._t])
-        ends = np.array([seg[-1] for seg in self._t])
-        firsts = np.array([seg[0, sl] for seg in self._s])
-        lasts = np.array([seg[-1, sl] for seg in self._s])
+        first_row, last_row, sizes = self._pieces()
+        times_all, _, signals_all = self._arrays()
+        starts, ends = times_all[first_row], times_all[last_row]
         idx = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
         point = ends[idx] <= starts[idx]  # a piece of one instant gives its value
         at_start = (t == starts[idx]) & ~point  # exact at the recorded ends
         at_end = (t == ends[idx]) | point
         out = np.empty((t.size, sl.stop - sl.start))
         inner = ~(at_start | at_end)
-        for size in {len(self._t[i]) for i in np.unique(idx[inner])}:  # pieces with ``size`` samples
-            mask = inner & (np.array([len(seg) for seg in self._t])[idx] == size)
+        for size in np.unique(sizes[idx[inner]]):  # pieces with ``size`` samples
+            mask = inner & (sizes[idx] == size)
             out[mask] = self._interpolate(sl, idx[mask], t[mask])
-        out[at_start] = firsts[idx[at_start]]
-        out[at_end] = lasts[idx[at_end]]
+        out[at_start] = signals_all[first_row[idx[at_start]], sl]
+        out[at_end] = signals_all[last_row[idx[at_end]], sl]
         return out
+
+    def _pieces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Row of the first and last sample of every recorded piece, and its size."""
+        if self._piece_rows is None:
+            sizes = np.array([len(seg) for seg in self._t], dtype=int)
+            last = np.cumsum(sizes) - 1
+            self._piece_rows = (last - sizes + 1, last, sizes)
+        return self._piece_rows
 
     def _default_names(self) -> list[str]:
         """The exported outputs, then every block output: the default columns of tables and CSV."""
@@ -277,9 +285,18 @@ class SimulationResult:
         names = list(names) if names is not None else self._default_names()
         return self.time, {n: self[n] for n in names}
 
-    def columns(self, names: Optional[Iterable[str]] = None) -> tuple[list[str], np.ndarray]:
-        """Column headers and a 2-D table (time first), one column per component."""
-        t, data = self.to_numpy(names)
+    def columns(
+        self, names: Optional[Iterable[str]] = None, times: Optional[np.ndarray] = None
+    ) -> tuple[list[str], np.ndarray]:
+        """Column headers and a 2-D table (time first), one column per component:
+        at the recorded samples, or at ``times`` (dense output, right-continuous
+        at sample instants)."""
+        if times is None:
+            t, data = self.to_numpy(names)
+        else:
+            t = np.asarray(times, dtype=float).reshape(-1)
+            chosen = list(names) if names is not None else self._default_names()
+            data = {n: self.sample(n, t) for n in chosen}
         headers = ["time"]
         cols = [t[:, None]]
         for n, v in data.items():
@@ -287,19 +304,24 @@ class SimulationResult:
             cols.append(v)
         return headers, np.hstack(cols)
 
-    def to_csv(self, path: Union[str, Path], names: Optional[Iterable[str]] = None) -> Path:
+    def to_csv(
+        self, path: Union[str, Path], names: Optional[Iterable[str]] = None, times: Optional[np.ndarray] = None
+    ) -> Path:
         """Write signals to a CSV file, one column per component.
 
         Default columns: ``time``, the exported outputs, then every block output
-        (``top/sub/block.port``); ``names`` picks others.
+        (``top/sub/block.port``); ``names`` picks others. Rows: the recorded
+        samples, or the instants ``times`` (e.g. a uniform output grid). Values
+        are written with ``repr`` (they read back bit for bit).
         """
-        headers, table = self.columns(names)
+        headers, table = self.columns(names, times)
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(headers)
-            w.writerows(table.tolist())
+            csv.writer(fh, lineterminator="\n").writerow(headers)
+            for start in range(0, table.shape[0], 4096):  # join rows in C: about twice csv.writer's speed
+                rows = table[start:start + 4096].tolist()
+                fh.write("".join(",".join(map(repr, row)) + "\n" for row in rows))
         return path
 
     def to_pandas(self, names: Optional[Iterable[str]] = None, *, states: bool = False) -> Any:

@@ -81,7 +81,7 @@ class _Tracer:
         for s, track in enumerate(st.tracks):  # number the initial history's pieces
             plan.initial_pieces.append([coefs for _, _, coefs in track.pieces])
             plan.initial_bounds.append([(a, b) for a, b, _ in track.pieces])
-            track.pieces[:] = [(a, b, PieceRef(s, i)) for i, (a, b, _) in enumerate(track.pieces)]
+            track.replace_pieces([(a, b, PieceRef(s, i)) for i, (a, b, _) in enumerate(track.pieces)])
             self._pieces.append(len(track.pieces))
         while (span := sim.next_interval(stop)) is not None:
             sim.backend.interval(*span)
