@@ -38,6 +38,7 @@ from .block_functions import call_symbolic
 from .evaluation import FusedSystem
 from .history import fit_matrix, unit_nodes
 from .run_plan import Read, RunPlan, Unit
+from .start_up import held_before_first_hit
 
 #: Up to this many RK4 steps per interval the steps are separate calls (fastest);
 #: longer intervals iterate the step with ``mapaccum`` per node gap (small code).
@@ -149,20 +150,16 @@ class RunBuilder:
         callbacks at the start time with every input (regular and delayed) zero.
         """
         f, lay, flat = self.fused, self.layout, self.fused.flat
-        held: list[Any] = [None] * len(lay.held_signals)
-        at = {sid: k for k, sid in enumerate(lay.held_signals)}
         t0 = ca.SX(self.plan.start)
-        for leaf in flat.leaves:
-            if not leaf.is_periodic:
-                continue
-            u = [ca.SX.zeros(w) for w in leaf.input_widths] + [
-                ca.SX.zeros(leaf.input_widths[d.port_index]) for d in leaf.block.delayed_inputs
-            ]
-            for port, sid in zip(leaf.block.outputs, leaf.output_signals):
-                held[at[sid]] = call_symbolic(
-                    port.callback, leaf, lay, t0, ca.SX(0, 1), f.xd[lay.xd[leaf.index]], u, f.p[lay.params[leaf.index]],
-                    flat.signals[sid].width, f"output {port.name!r}",
-                )
+
+        def output(leaf: Any, j: int, u: list[Any]) -> Any:
+            port, sid = leaf.block.outputs[j], leaf.output_signals[j]
+            return call_symbolic(
+                port.callback, leaf, lay, t0, ca.SX(0, 1), f.xd[lay.xd[leaf.index]], u, f.p[lay.params[leaf.index]],
+                flat.signals[sid].width, f"output {port.name!r}",
+            )
+
+        held = held_before_first_hit(lay, output, ca.SX.zeros)
         out = ca.vertcat(*held) if held else ca.SX(0, 1)
         return ca.Function("blockrc_initial_held", [f.xd, f.p], [out])
 

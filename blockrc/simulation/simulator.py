@@ -45,12 +45,13 @@ from ..framework.sample_time import to_fraction
 from .engines import CompiledEngine, InterpretedEngine, IntervalData
 from .evaluation import FusedSystem, NumericSystem
 from .event_record import Event
-from .history import HistoryTrack, fit
+from .history import fit
 from .interrupts import InterruptGuard
 from .options import SHORT_INTERVAL_FRACTION, SimulationOptions
 from .recording import recorded_signals
 from .result import SimulationResult
 from .run_state import RunState
+from .start_up import held_vector, initial_history, max_interval_s
 from .zero_crossing import crossed, first_crossing, locate, polynomial_guess, settle_signs
 
 #: Derived, immutable artefacts per diagram (numeric functions, fused graphs).
@@ -431,8 +432,7 @@ class Simulator:
     # ------------------------------------------------------------ set-up
     @property
     def _max_interval(self) -> float:
-        delays = [slot.spec.delay_s for slot in self.layout.delays]
-        return self.options.max_interval_s or min(delays + [1.0])
+        return max_interval_s(self.layout, self.options)
 
     def _fresh_state(self, t: float, xc: np.ndarray, xd: np.ndarray, p: np.ndarray, ext: np.ndarray) -> RunState:
         lay, flat = self.layout, self.flat
@@ -441,21 +441,7 @@ class Simulator:
         if flat.rates:  # the first instant at or after the start where some rate hits
             start = clock.ticks_at_or_after(to_fraction(t))
             next_tick = min(clock.next_hit(r, start) for r in range(len(flat.rates)))
-        tracks = [HistoryTrack(slot.width, lay.nodes, slot.spec.initial_history) for slot in lay.delays]
-        breaks: list[float] = []
-        max_interval = self._max_interval
-        for slot, track in zip(lay.delays, tracks):
-            tau = slot.spec.delay_s
-            a0 = t - tau
-            cuts = sorted({a0, t, *[b for b in slot.spec.history_breakpoints if a0 < b < t]})
-            edges = [cuts[0]]
-            for b in cuts[1:]:
-                n = max(1, int(np.ceil((b - edges[-1]) / max_interval - 1e-9)))
-                start_e = edges[-1]
-                edges += [start_e + (b - start_e) * (k + 1) / n for k in range(n)]
-            for a, b in zip(edges[:-1], edges[1:]):
-                track.add_initial(a, b)
-                bisect.insort(breaks, b + tau)
+        tracks, breaks = initial_history(lay, t, self._max_interval)
         return RunState(
             t=t, next_tick=next_tick, xc=xc, xd=xd, held=np.zeros(lay.n_held), p=p, ext=ext, tracks=tracks,
             breaks=breaks, signs=np.zeros(lay.n_witness), next_times=np.full(lay.n_time_events, np.inf),
@@ -539,19 +525,8 @@ class NumericBackend:
     def start(self) -> None:
         """Outputs of periodic blocks before their first hit (rule S4)."""
         sim = self.sim
-        lay, flat, st = sim.layout, sim.flat, sim.state
-        for leaf in flat.leaves:
-            if not leaf.is_periodic:
-                continue
-            num = sim.numeric.leaves[leaf.index]
-            u = [np.zeros(w) for w in leaf.input_widths] + [
-                np.zeros(leaf.input_widths[d.port_index]) for d in leaf.block.delayed_inputs
-            ]
-            res = st.resources[leaf.index] if st.resources else None
-            for j, sid in enumerate(leaf.output_signals):
-                st.held[lay.held[sid]] = num.output(
-                    j, st.t, np.zeros(0), st.xd[lay.xd[leaf.index]], u, st.p[lay.params[leaf.index]], res
-                )
+        st = sim.state
+        st.held = held_vector(sim.numeric, sim.layout, st.t, st.xd, st.p, st.resources or None)
 
     def history_vector(self, ta: float, tb: float) -> np.ndarray:
         """The delay-history parameters for the interval ``[ta, tb]``."""
