@@ -300,8 +300,8 @@ def test_fmi2_model_description_lists_the_one_translation_unit(exported_fmus: di
         shipped = {n.split("/", 1)[1] for n in archive.namelist() if n.startswith("sources/") and n.endswith(".c")}
         unity = archive.read("sources/fmu.c").decode()
     assert listed == {"fmu.c"}
-    assert shipped == {"fmu.c", "brc_solver.c", "brc_engine.c", "brc_access.c", "fmi2_functions.c", "model.c",
-                       "model_equations.c"}
+    assert shipped == {"fmu.c", "brc_solver.c", "brc_engine.c", "brc_access.c", "brc_fmi.c", "fmi2_functions.c",
+                       "model.c", "model_equations.c"}
     assert all(f'#include "{name}"' in unity for name in shipped - {"fmu.c"})
 
 

@@ -4,8 +4,9 @@ Layout of every FMU::
 
     modelDescription.xml
     sources/         fmu.c: the one translation unit, which includes the shared C
-                     (brc_solver.c, brc_engine.c, brc_access.c, fmiN_functions.c,
-                     brc_*.h) and the generated C (model_equations.c, model.c);
+                     (brc_solver.c, brc_engine.c, brc_access.c, brc_fmi.c,
+                     fmiN_functions.c, brc_*.h) and the generated C
+                     (model_equations.c, model.c);
                      FMI 3: buildDescription.xml
     binaries/linux64/<id>.so        (FMI 2)
     binaries/x86_64-linux/<id>.so   (FMI 3)
@@ -28,9 +29,11 @@ from ...errors import FmuError
 #: Shared C sources, in the order ``fmu.c`` includes them (the FMI functions last).
 SHARED_SOURCES = ("brc_solver.c", "brc_engine.c", "brc_access.c")
 #: Shared C headers copied into ``sources/``.
-SHARED_HEADERS = ("brc_model.h", "brc_engine.h", "brc_solver.h", "brc_access.h")
+SHARED_HEADERS = ("brc_model.h", "brc_engine.h", "brc_solver.h", "brc_access.h", "brc_fmi.h")
 #: Generated C, included after the shared engine and before the FMI functions.
 GENERATED_SOURCES = ("model_equations.c", "model.c")
+#: What the FMI 2 and FMI 3 functions share (it reads the generated ``brc_model``).
+FMI_COMMON_SOURCE = "brc_fmi.c"
 #: The one file to compile.
 UNITY_SOURCE = "fmu.c"
 
@@ -60,7 +63,8 @@ def fmi_headers_folder() -> Path:
 def unity_source(fmi_version: int) -> str:
     """The text of ``sources/fmu.c`` for one FMI version."""
     includes = "\n".join(f'#include "{name}"' for name in
-                         (*SHARED_SOURCES, *GENERATED_SOURCES, f"fmi{fmi_version}_functions.c"))
+                         (*SHARED_SOURCES, *GENERATED_SOURCES, FMI_COMMON_SOURCE,
+                          f"fmi{fmi_version}_functions.c"))
     return (
         "/* fmu.c -- the one translation unit of this blockrc FMU: compile only this file.\n"
         " * Everything but the FMI functions is static, so the binary exports nothing else\n"
@@ -80,7 +84,7 @@ def write_tree(root: Path, fmi_version: int, description_xml: bytes, build_xml: 
     src.mkdir(parents=True, exist_ok=True)
     (root / "modelDescription.xml").write_bytes(description_xml)
     shared = shared_c_folder()
-    for name in (*SHARED_SOURCES, f"fmi{fmi_version}_functions.c", *SHARED_HEADERS):
+    for name in (*SHARED_SOURCES, FMI_COMMON_SOURCE, f"fmi{fmi_version}_functions.c", *SHARED_HEADERS):
         shutil.copyfile(shared / name, src / name)
     for name, text in generated.items():
         (src / name).write_text(text)

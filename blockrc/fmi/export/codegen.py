@@ -5,11 +5,13 @@ Two files per export, on top of the shared C in ``blockrc/fmi/export/c/``:
 * ``model_equations.c`` -- :class:`casadi.CodeGenerator` output for the fused
   functions of the diagram (``signals``, ``ode``, ``directional``, ``adjoint``,
   one ``event`` per set of rates that hit together, optionally
-  ``signal_rates``), all with dense outputs and all ``static``
+  ``signal_rates``; with state or time events ``indicators``, ``witness``,
+  ``action`` and ``next_time``), all with dense outputs and all ``static``
   (``CASADI_SYMBOL_EXPORT``);
 * ``model.c`` -- the ``brc_model`` object of ``c/brc_model.h``: sizes, start
   values, the tick clock, the delayed reads with their initial history, the
-  solver defaults and the variable table.
+  witnesses and time events, the solver defaults, the scheduler's constants
+  and the variable table.
 
 Both are wrapped in ``#ifdef BRC_UNITY_BUILD``: they are compiled through
 ``fmu.c`` only.
@@ -17,6 +19,7 @@ Both are wrapped in ``#ifdef BRC_UNITY_BUILD``: they are compiled through
 
 from __future__ import annotations
 
+import inspect
 import re
 from dataclasses import dataclass
 from math import gcd
@@ -29,7 +32,10 @@ from ...errors import FmuError
 from ...framework.flat import FlatSystem
 from ...framework.layout import Layout
 from ...simulation.evaluation import FusedSystem, NumericSystem
+from ...framework.events import Direction
 from ...simulation.history import HistoryTrack, fit_matrix, unit_nodes
+from ...simulation.options import SimulationOptions
+from ...simulation.zero_crossing import locate
 from .continuous import ARGUMENT_NAMES, ContinuousPart, continuous_part
 from .variables import KIND_CODES, FmuVariables
 
@@ -38,6 +44,14 @@ MAX_ENUMERATED_HITS = 2_000_000
 #: Limits of the C run-time (stack buffers in brc_engine.c).
 MAX_NODES = 64
 MAX_DELAYED_VALUES = 64 * 64
+#: Instants closer than this (relative to max(1, |t|)) are one instant: blockrc's
+#: scheduler uses this bound for its breakpoints and interval ends.
+INSTANT_TOLERANCE = 1e-12
+#: Regula falsi steps that narrow a crossing's bracket (the default of
+#: :func:`blockrc.simulation.zero_crossing.locate`).
+LOCATE_ITERATIONS = int(inspect.signature(locate).parameters["max_iterations"].default)
+#: A guard element's watched directions, as ``c/brc_model.h`` codes them.
+WATCH_CODES = {Direction.RISING: 1, Direction.FALLING: -1, Direction.BOTH: 0}
 
 
 @dataclass(frozen=True)
@@ -191,6 +205,30 @@ def continuous_functions(part: ContinuousPart, prefix: str, with_signal_rates: b
     return fns
 
 
+def event_functions(fused: FusedSystem, prefix: str) -> dict[str, ca.Function]:
+    """``indicators``, ``witness``, ``action`` and ``next_time`` of the state and time events.
+
+    From :meth:`FusedSystem.event_functions`, all of ``(t, xc, xd, held, hist, p,
+    ext)`` (``action`` also of ``fired`` and ``timed``): ``indicators -> z`` (the
+    guard values, the FMI event indicators), ``witness -> (z, z_rate)``, ``action
+    -> (xc_next, xd_next)``, ``next_time -> times``.
+    """
+    witness, action, next_time = fused.event_functions()
+
+    def pick(fn: ca.Function, name: str, outputs: list[int]) -> ca.Function:
+        ins = fn.sx_in()
+        outs = fn.call(ins)
+        return ca.Function(f"{prefix}_{name}", ins, [ca.densify(outs[k]) for k in outputs], fn.name_in(),
+                           [fn.name_out(k) for k in outputs])
+
+    return {
+        "indicators": pick(witness, "indicators", [0]),
+        "witness": pick(witness, "witness", [0, 1]),
+        "action": pick(action, "action", [1, 2]),
+        "next_time": pick(next_time, "next_time", [0]),
+    }
+
+
 @dataclass
 class GeneratedModel:
     """The two generated C files and what went into them."""
@@ -229,8 +267,14 @@ def generate(
     max_interval: float,
     with_signal_rates: bool,
     interfaces: tuple[str, ...],
+    options: Optional[SimulationOptions] = None,
 ) -> GeneratedModel:
-    """Generate ``model_equations.c`` and ``model.c`` for one export (``interfaces``: "me", "cs")."""
+    """Generate ``model_equations.c`` and ``model.c`` for one export (``interfaces``: "me", "cs").
+
+    ``options`` supplies the scheduler's event constants (``event_tol_s``,
+    ``max_event_iterations``, ``zeno_gap_s``, ``zeno_events``; default
+    :class:`~blockrc.simulation.options.SimulationOptions`), written into ``model.c``.
+    """
     if layout.nodes > MAX_NODES:
         raise FmuError("too many Chebyshev nodes for the C run-time", expected=f"nodes <= {MAX_NODES}",
                        found=layout.nodes)
@@ -243,6 +287,8 @@ def generate(
     fns = continuous_functions(continuous_part(fused), prefix, with_signal_rates)
     for k, rates in enumerate(rate_sets):
         fns[f"event{k}"] = _dense(fused.event_fn(rates), f"{prefix}_event{k}")
+    if fused.has_events:
+        fns.update(event_functions(fused, prefix))
     cg = ca.CodeGenerator("model_equations.c", {"with_header": False, "casadi_int": "long long int",
                                                 "casadi_real": "double", "prefix": f"{prefix}_"})
     for fn in fns.values():
@@ -252,7 +298,7 @@ def generate(
     history = initial_history(layout, max_interval)
     eager = not events_read_inputs(fns, rate_sets)
     model_c = _model_c(identifier, token, flat, layout, fns, rate_sets, variables, values, solver, max_interval,
-                       history, eager, interfaces)
+                       history, eager, interfaces, options or SimulationOptions())
     return GeneratedModel(equations, model_c, rate_sets, len(layout.delays), eager)
 
 
@@ -286,6 +332,7 @@ def _model_c(
     identifier: str, token: str, flat: FlatSystem, layout: Layout, fns: dict[str, ca.Function],
     rate_sets: list[frozenset[int]], variables: FmuVariables, values: StartValues, solver: SolverSettings,
     max_interval: float, history: list[list[np.ndarray]], eager: bool, interfaces: tuple[str, ...],
+    options: SimulationOptions,
 ) -> str:
     out = '#include <float.h>\n#include "brc_model.h"\n\n'
     out += _array("double", "xc0", values.xc)
@@ -327,6 +374,7 @@ def _model_c(
     rates_fn = fns.get("signal_rates")
     if rates_fn is not None:
         out += f"static const BrcFunction signal_rates = {_fn(rates_fn)};\n"
+    out += _events_c(flat, layout, fns)
     tick = clock.tick
     if tick.numerator * max([1] + periods + offsets) > 2**53:
         raise FmuError("the tick clock does not fit in doubles", found=str(tick))
@@ -345,7 +393,13 @@ static const BrcModel brc_model = {{
     .signal_rates = {'&signal_rates' if rates_fn is not None else '0'},
     .directional = {_fn(fns['directional'])},
     .adjoint = {_fn(fns['adjoint'])},
-    .n_indicators = 0, .indicators = 0,
+    .n_indicators = {layout.n_witness}, .indicators = {_ref(fns, 'indicators')}, .witness = {_ref(fns, 'witness')},
+    .watch = watch, .indicator_names = indicator_names,
+    .n_time_events = {layout.n_time_events}, .next_time = {_ref(fns, 'next_time')},
+    .time_event_names = time_event_names, .action = {_ref(fns, 'action')},
+    .time_tol = {_num(INSTANT_TOLERANCE)}, .event_tol = {_num(options.event_tol_s)},
+    .max_locate_iterations = {LOCATE_ITERATIONS}, .max_event_iterations = {options.max_event_iterations},
+    .zeno_gap = {_num(options.zeno_gap_s)}, .zeno_events = {options.zeno_events},
     .n_rates = {len(flat.rates)}, .tick_num = {tick.numerator}LL, .tick_den = {tick.denominator}LL,
     .period_ticks = period_ticks, .offset_ticks = offset_ticks,
     .n_events = {len(rate_sets)}, .event_masks = event_masks, .events = events,
@@ -360,16 +414,40 @@ static const BrcModel brc_model = {{
     return _unity_only(out, "model.c", f"generated by blockrc for {identifier}: the tables of brc_model.h.")
 
 
+def _ref(fns: dict[str, ca.Function], name: str) -> str:
+    return f"&{name}_fn" if name in fns else "0"
+
+
+def _events_c(flat: FlatSystem, layout: Layout, fns: dict[str, ca.Function]) -> str:
+    """The tables of the state and time events: directions, names, functions."""
+    watch, names = [], []
+    for slot in layout.witnesses:
+        width = slot.elements.stop - slot.elements.start
+        label = f"{flat.leaves[slot.leaf].path}:{slot.spec.name}"
+        watch += [WATCH_CODES[Direction(slot.spec.direction)]] * width
+        names += [label if width == 1 else f"{label}[{i + 1}]" for i in range(width)]
+    timed = [f"{flat.leaves[slot.leaf].path}:{slot.spec.name}" for slot in layout.time_events]
+    out = f"static const signed char watch[] = {{{', '.join(map(str, watch)) or '0'}}};\n"
+    out += "static const char *const indicator_names[] = {" + (", ".join(map(_c_string, names)) or "0") + "};\n"
+    out += "static const char *const time_event_names[] = {" + (", ".join(map(_c_string, timed)) or "0") + "};\n"
+    for name in ("indicators", "witness", "action", "next_time"):
+        if name in fns:
+            out += f"static const BrcFunction {name}_fn = {_fn(fns[name])};\n"
+    return out
+
+
 def events_read_inputs(fns: dict[str, ca.Function], rate_sets: list[frozenset[int]]) -> bool:
-    """Whether any event's discrete update or new held outputs depend on the inputs."""
-    for k in range(len(rate_sets)):
-        fn = fns[f"event{k}"]
+    """Whether any event's discrete update, new held outputs, reset or announced time
+    depends on the inputs."""
+    # (function, its outputs that are state): the signals at a sample hit are not
+    candidates = [(fns[f"event{k}"], slice(1, None)) for k in range(len(rate_sets))]
+    candidates += [(fns[name], slice(None)) for name in ("action", "next_time") if name in fns]
+    for fn, state_outputs in candidates:
         ins = fn.sx_in()
         ext = ins[6]
         if not ext.numel():
             return False
-        _, xd_next, held_next = fn.call(ins)
-        for out in (xd_next, held_next):
+        for out in fn.call(ins)[state_outputs]:
             if out.numel() and ca.jacobian_sparsity(out, ext).nnz():
                 return True
     return False

@@ -181,26 +181,20 @@ def export_fmu(
         )
     name = model_name or path.stem
     identifier = _identifier(name)
-    if layout.n_witness or layout.n_time_events:
-        leaf = next(lf for lf in flat.leaves if lf.block.witnesses or lf.block.time_events)
-        raise FmuError(
-            "exporting diagrams with state or time events is not supported yet", block=leaf.path,
-            found="witnesses or time events", hint="export a diagram whose blocks act only at sample instants",
-        )
     fused = FusedSystem(flat, layout)
     values = start_values(flat, layout)
     with_states = "me" in interfaces
     variables = build_variables(flat, layout, fmi_version, True, with_states, parameters,
-                                _quantities(units, quantities), values.xc, values.p)
+                                _quantities(units, quantities), values.xc, values.p, with_indicators=with_states)
     delays = [slot.spec.delay_s for slot in layout.delays]
     max_interval = options.max_interval_s or min(delays + [1.0])
     token = _token(name, fmi_version, fmi_type, variables, fingerprint(fused))
     gen = generate(identifier, token, flat, layout, fused, variables, values, solver, max_interval,
-                   output_derivatives, interfaces)
+                   output_derivatives, interfaces, options)
     deps = dependencies(fused, layout, variables, with_states)
     info = DescriptionInfo(name, identifier, token, fmi_version, interfaces,
                            description or f"{diagram.name} (blockrc)", stop_time, step_size, solver.rtol,
-                           output_derivatives, layout.nx)
+                           output_derivatives, layout.nx, layout.n_witness if with_states else 0)
     with tempfile.TemporaryDirectory(prefix="blockrc_fmu_") as tmp:
         root = Path(tmp) / "fmu"
         write_tree(root, fmi_version, model_description(info, variables, deps),
@@ -215,7 +209,8 @@ def export_fmu(
             for kind in interfaces:
                 found = validate_export(candidate, diagram, fmi_version, kind, spec, options,
                                         held_outputs=_held_outputs(fused, layout),
-                                        deferred_events=not gen.eager_events)
+                                        deferred_events=not gen.eager_events,
+                                        event_outputs=_event_outputs(fused, layout))
                 checks.update(found if len(interfaces) == 1 else {f"{kind}_{k}": v for k, v in found.items()})
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -248,6 +243,11 @@ def _held_outputs(fused: FusedSystem, layout: Layout) -> frozenset[str]:
         if sl.stop > sl.start and ca.jacobian_sparsity(part.signals[sl.start:sl.stop], part.held).nnz():
             out.add(name)
     return frozenset(out)
+
+
+def _event_outputs(fused: FusedSystem, layout: Layout) -> frozenset[str]:
+    """Exported outputs that can jump at a state or time event (all, when the diagram has any)."""
+    return frozenset(layout.flat.outputs) if fused.has_events else frozenset()
 
 
 def _token(name: str, fmi_version: int, fmi_type: str, variables: FmuVariables, equations: str) -> str:

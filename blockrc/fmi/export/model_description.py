@@ -19,7 +19,7 @@ from .variables import FmuVariable, FmuVariables
 
 #: The log categories of every export (docs/fmi-export.md, "Logging").
 LOG_CATEGORIES = {
-    "logEvents": "each sample tick processed in event mode (with debug logging on)",
+    "logEvents": "each sample tick, state event and time event processed in event mode (with debug logging on)",
     "logStatusWarning": "warnings: a skipped time event, a communication point off the FMU's time",
     "logStatusError": "errors: refused values, failed evaluations, wrong calls",
 }
@@ -166,7 +166,10 @@ def _fmi3(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[i
     common = {"modelIdentifier": info.identifier, "canGetAndSetFMUState": "true", "canSerializeFMUState": "true",
               "providesDirectionalDerivatives": "true", "providesAdjointDerivatives": "true"}
     if "me" in info.interfaces:
-        ET.SubElement(root, "ModelExchange", common)
+        me = dict(common)
+        if info.n_indicators:  # the signs of the guards move on at every accepted step
+            me["needsCompletedIntegratorStep"] = "true"
+        ET.SubElement(root, "ModelExchange", me)
     if "cs" in info.interfaces:
         attrs = {**common, "canHandleVariableCommunicationStepSize": "true", "hasEventMode": "false"}
         if info.output_derivatives:
@@ -199,6 +202,8 @@ def _fmi3(info: DescriptionInfo, variables: FmuVariables, deps: dict[int, list[i
                       dependencies=" ".join(map(str, deps.get(vr, []))))
     for vr in outputs + derivs:
         ET.SubElement(ms, "InitialUnknown", valueReference=str(vr))
+    for v in variables.of_kind("indicator"):
+        ET.SubElement(ms, "EventIndicator", valueReference=str(v.value_reference))
     return _bytes(root)
 
 

@@ -135,20 +135,34 @@ def _input_table(md: Any, spec: ValidationSpec, widths: dict[str, int]) -> Optio
     return np.array(rows, dtype=dtype)
 
 
+#: How far to the side of an event instant [s, scaled by max(1, |t|)] blockrc's result is
+#: read for the rows an importer records just before and just after it.
+EVENT_SIDE_S = 1e-10
+
+
 def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndarray]], native: Any,
-             before_events: frozenset[str] = frozenset(), pre_event_rows: Optional[np.ndarray] = None) -> float:
+             before_events: frozenset[str] = frozenset(), pre_event_rows: Optional[np.ndarray] = None,
+             event_outputs: frozenset[str] = frozenset()) -> float:
     """Largest scaled error of the FMU's outputs against blockrc's dense output.
 
     Outputs in ``before_events`` are compared with blockrc's value just before
     the instant (a held value changes at an event) on the rows ``pre_event_rows``
-    (default: every row after the first).
+    (default: every row after the first). Outputs in ``event_outputs`` (they jump
+    at state or time events, whose instants the importer locates) are compared
+    with blockrc's value just before the instant on ``pre_event_rows`` and just
+    after it on the rows that follow them.
     """
     worst = 0.0
+    end = float(np.asarray(native.time)[-1]) if len(native.time) else 0.0
     for variable, column in fmu_columns.values():
         base, idx = _elements(variable)
         times = np.asarray(result_times, dtype=float).copy()
         values = np.asarray(column, dtype=float).reshape(len(times), -1)
-        if base in before_events:
+        if base in event_outputs and pre_event_rows is not None:
+            post = np.r_[False, pre_event_rows[:-1]]
+            side = EVENT_SIDE_S * np.maximum(1.0, np.abs(times))
+            times = np.where(pre_event_rows, times - side, np.where(post, np.minimum(times + side, end), times))
+        elif base in before_events:
             rows = pre_event_rows if pre_event_rows is not None else times > 0
             if pre_event_rows is None:
                 times, values, rows = times[rows], values[rows], np.ones(int(rows.sum()), dtype=bool)
@@ -290,6 +304,7 @@ def run_cs(
 def validate_export(
     fmu: Path, diagram: Diagram, fmi_version: int, fmi_type: str, spec: ValidationSpec, options: SimulationOptions,
     held_outputs: frozenset[str] = frozenset(), deferred_events: bool = False,
+    event_outputs: frozenset[str] = frozenset(),
 ) -> dict[str, object]:
     """Run the checks of this module on ``fmu``; raise :class:`FmuError` on the first failure.
 
@@ -298,6 +313,9 @@ def validate_export(
     value just before it. Co-Simulation with ``deferred_events`` (the events at a
     communication point read inputs, so they are processed at the start of the
     next step): they are compared with blockrc's value just before each point.
+    ``event_outputs`` are the outputs that jump at state or time events: in Model
+    Exchange the two rows FMPy records at an event are compared with blockrc's
+    values just before and just after it.
     """
     import fmpy
     from fmpy.validation import validate_fmu
@@ -325,7 +343,8 @@ def validate_export(
         times = res["time"]
         pre_event = np.zeros(len(times), dtype=bool)
         pre_event[:-1] = times[:-1] == times[1:]  # FMPy records an event as two rows
-        err = _compare(times, {v.name: (v, res[v.name]) for v in _outputs(md)}, native, held_outputs, pre_event)
+        err = _compare(times, {v.name: (v, res[v.name]) for v in _outputs(md)}, native, held_outputs, pre_event,
+                       event_outputs)
         bound = spec.me_tolerance
     else:
         times, columns, restored = run_cs(fmu, md, spec, widths)
@@ -333,7 +352,7 @@ def validate_export(
             raise FmuError("restoring a saved FMU state does not reproduce the step", block=diagram.name,
                            found="different outputs after fmiSetFMUState")
         checks["state_restore"] = "exact"
-        err = _compare(times, columns, native, held_outputs if deferred_events else frozenset())
+        err = _compare(times, columns, native, held_outputs | event_outputs if deferred_events else frozenset())
         bound = spec.cs_tolerance
     checks["max_scaled_error"] = err
     if not err <= bound:

@@ -14,6 +14,9 @@ Naming (``variableNamingConvention="structured"``):
 * States: ``<leaf>.<part>`` for the parts a block names
   (:class:`~blockrc.framework.quantities.StatePart`, e.g. ``arm.q``, ``arm.qd``),
   else ``<leaf>.x``; their derivatives ``der(<state>)`` (when requested).
+* Event indicators (model exchange): the guard of each witness,
+  ``<leaf>.<witness>`` (``ball.impact``), local and continuous; FMI 3 lists them
+  as ``<EventIndicator>`` in the model structure.
 
 Units, bounds, nominals and descriptions come from the export's ``quantities``
 (by port, parameter or state name), then from the blocks' own
@@ -30,6 +33,7 @@ import numpy as np
 
 from ...blocks import Integrator, MovingAverage
 from ...errors import ParameterError
+from ...framework.events import Direction
 from ...framework.flat import FlatSystem
 from ...framework.layout import Layout
 from ...framework.quantities import Quantity, StatePart, quantities_of
@@ -39,7 +43,7 @@ from .units import derivative_unit, infer_signal_units
 STATE_IS_OUTPUT: dict[type, str] = {Integrator: "y", MovingAverage: "y"}
 
 #: Kind codes shared with ``c/brc_model.h`` (BrcVarKind).
-KIND_CODES = {"time": 0, "input": 1, "output": 2, "parameter": 3, "state": 4, "derivative": 5}
+KIND_CODES = {"time": 0, "input": 1, "output": 2, "parameter": 3, "state": 4, "derivative": 5, "indicator": 6}
 
 
 @dataclass(frozen=True)
@@ -53,10 +57,11 @@ class FmuVariable:
     value_reference : int
         Index into the C variable table (FMI 3 reserves 0 for time).
     kind : str
-        ``"time"``, ``"input"``, ``"output"``, ``"parameter"``, ``"state"`` or
-        ``"derivative"``.
+        ``"time"``, ``"input"``, ``"output"``, ``"parameter"``, ``"state"``,
+        ``"derivative"`` or ``"indicator"``.
     indices : tuple of int
-        Positions in the flat vector of the kind (ext, signals, p, xc, xdot), one
+        Positions in the flat vector of the kind (ext, signals, p, xc, xdot, the
+        guard elements), one
         per element in FMI order (row-major for FMI 3 arrays).
     shape : tuple of int
         ``()`` for a scalar, else the FMI 3 array dimensions.
@@ -200,6 +205,7 @@ def build_variables(
     quantities: Mapping[str, Quantity],
     xc0: np.ndarray,
     p0: np.ndarray,
+    with_indicators: bool = False,
 ) -> FmuVariables:
     """The variables of a diagram export.
 
@@ -221,6 +227,8 @@ def build_variables(
         without ``[i]``); they win over the blocks' declarations.
     xc0, p0 : ndarray
         Start values of the states and of the flat parameter vector.
+    with_indicators : bool
+        Add the guards of the witnesses as event indicators (model exchange).
     """
     b = _Builder(fmi_version)
     signal_units = infer_signal_units(flat, quantities)
@@ -258,7 +266,7 @@ def build_variables(
         for li in layout.continuous_leaves:
             leaf = flat.leaves[li]
             sl = layout.xc[li]
-            rel = (leaf.path.split("/", 1)[1] if "/" in leaf.path else leaf.path).replace("/", ".")
+            rel = _relative(leaf.path)
             start = sl.start
             for part in _state_parts(flat, leaf.index, sl.stop - sl.start, signal_units.units):
                 name = f"{rel}.{part.name}"
@@ -271,7 +279,23 @@ def build_variables(
             q = Quantity(derivative_unit(s.unit), description=f"time derivative of {s.name}")
             b.out.append(FmuVariable(f"der({s.name})", len(b.out), "derivative", s.indices, s.shape, None, q,
                                      q.description, s.value_reference))
+    if with_indicators:
+        taken = {v.name for v in b.out}
+        for slot in layout.witnesses:
+            leaf = flat.leaves[slot.leaf]
+            name = f"{_relative(leaf.path)}.{slot.spec.name}"
+            if name in taken or any(n.startswith(name + "[") for n in taken):
+                name += "_indicator"
+            width = slot.elements.stop - slot.elements.start
+            direction = Direction(slot.spec.direction).value
+            b.add(name, "indicator", range(slot.elements.start, slot.elements.stop), (width,), None, Quantity(),
+                  f"event indicator: guard of the witness {slot.spec.name!r} of {leaf.path} (fires {direction})")
     return FmuVariables(b.out, signal_units.warnings)
+
+
+def _relative(path: str) -> str:
+    """A leaf's path below the top diagram, dotted (``loop/plant`` -> ``plant``, ``a/b/c`` -> ``b.c``)."""
+    return (path.split("/", 1)[1] if "/" in path else path).replace("/", ".")
 
 
 def _signal_quantity(flat: FlatSystem, sid: int, units: Mapping[int, str], explicit: Optional[Quantity]) -> Quantity:

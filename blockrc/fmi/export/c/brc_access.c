@@ -43,7 +43,7 @@ static int check_count(BrcEngine *e, const unsigned int *vr, size_t nvr, size_t 
 
 static int brc_get_real(BrcEngine *e, const unsigned int *vr, size_t nvr, double *values, size_t n_values) {
     if (check_count(e, vr, nvr, n_values)) return -1;
-    int derivatives_done = 0;
+    int derivatives_done = 0, indicators_done = 0;
     size_t k = 0;
     for (size_t i = 0; i < nvr; i++) {
         const BrcVariable *v = &e->m->vars[vr[i]];
@@ -51,6 +51,10 @@ static int brc_get_real(BrcEngine *e, const unsigned int *vr, size_t nvr, double
         if (v->kind == BRC_VAR_DERIVATIVE && !derivatives_done) {
             if (brc_derivatives(e)) return -1;
             derivatives_done = 1;
+        }
+        if (v->kind == BRC_VAR_INDICATOR && !indicators_done) {
+            if (brc_event_indicators(e, e->ev_g, (size_t)e->m->n_indicators)) return -1;
+            indicators_done = 1;
         }
         for (int j = 0; j < v->count; j++, k++) {
             int at = v->index[j];
@@ -61,6 +65,7 @@ static int brc_get_real(BrcEngine *e, const unsigned int *vr, size_t nvr, double
             case BRC_VAR_PARAMETER: values[k] = e->p[at]; break;
             case BRC_VAR_STATE: values[k] = e->xc[at]; break;
             case BRC_VAR_DERIVATIVE: values[k] = e->xdot[at]; break;
+            case BRC_VAR_INDICATOR: values[k] = e->ev_g[at]; break;
             }
         }
     }

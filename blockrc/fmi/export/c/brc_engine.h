@@ -41,6 +41,14 @@ typedef struct {
     double *ext_now, *sig, *xdot, *hist;
     int has_tick;
     long long next_tick;
+    /* state and time events */
+    double *signs;             /* last nonzero sign of each guard element (0: none yet) */
+    double *next_times;        /* the instant each time event announced */
+    int announced;             /* the time events were asked once (at the first instant) */
+    int has_pending;           /* co-simulation: a located crossing waits at e->t */
+    double *pending;           /* its guard elements (0/1) */
+    double last_state_event;   /* instant of the last state event (Zeno check) */
+    long long short_gaps;      /* consecutive state events closer than zeno_gap */
     int n_breaks, cap_breaks;
     double *breaks;            /* future interval ends, ascending */
     BrcTrack *tracks;          /* one per delayed read */
@@ -58,6 +66,11 @@ typedef struct {
     double *w;
     double *k[7], *ytmp, *yerr, *y1, *node_x, *node_sig, *ev_sig, *ev_xd, *ev_held, *ev_xc, *ev_xdot;
     double *seed_xc, *seed_ext, *sens_sig, *sens_xdot;
+    /* event work space: guard values and rates, fired / due masks, announced times; for
+       locating a crossing (co-simulation) the state at the interval start, a trial state,
+       the working signs and the guard values at the bracket ends and the trial */
+    double *ev_g, *ev_rate, *ev_fired, *ev_timed, *ev_zero, *ev_times;
+    double *loc_xa, *loc_x, *loc_s, *loc_g, *loc_flo, *loc_fhi, *loc_ghi;
     char message[512];
 } BrcEngine;
 
@@ -70,6 +83,9 @@ typedef struct {
     int next_time_defined;
     double next_time;
     long long ticks;           /* sample ticks processed by this iteration */
+    long long state_events;    /* guard crossings that fired (E1, E4) */
+    long long time_events;     /* time events that fired (E2) */
+    const char *zeno;          /* set when state events accumulate (E6): the witness */
 } BrcEventInfo;
 
 static BrcEngine *brc_new(const BrcModel *m);
@@ -83,20 +99,27 @@ static int brc_start(BrcEngine *e);
    (events at `stop` itself are left for the next call). */
 static int brc_advance(BrcEngine *e, double stop);
 
-/* The instant of the next sample tick, if any (returns 0 if none). */
+/* The next event instant (sample tick or announced time event), if any (returns 0 if none). */
 static int brc_next_event_time(const BrcEngine *e, double *time);
 
-/* A stop time within rounding of the next sample instant is moved onto it. */
+/* A stop time within rounding of the next event instant is moved onto it. */
 static double brc_snap_to_tick(const BrcEngine *e, double stop);
 
 /* Process the events due at the current time (co-simulation). */
 static int brc_process_due_events(BrcEngine *e);
 
-/* One event iteration at the current time (model exchange event mode). */
+/* Everything that happens at the current instant, by blockrc's rules (docs/semantics.md
+   E1-E9): the crossing that brought the run here, the time events due, the sample
+   tick, then event iteration until no guard element crosses (model exchange event
+   mode; co-simulation at every instant). */
 static int brc_event_update(BrcEngine *e, BrcEventInfo *info);
 
-/* Whether a sample tick lies before the current time (the importer stepped over it). */
-static int brc_missed_event(const BrcEngine *e, double *tick_time);
+/* Whether an event instant lies before the current time (the importer stepped over it). */
+static int brc_missed_event(const BrcEngine *e, double *event_time);
+
+/* After an accepted step of the importer's integrator: the signs of the guard elements
+   that did not cross move on; returns 1 if some element crossed (an event is due). */
+static int brc_completed_step(BrcEngine *e);
 
 /* Event indicators at the current time into z[0..n) (n must be m->n_indicators). */
 static int brc_event_indicators(BrcEngine *e, double *z, size_t n);

@@ -42,7 +42,8 @@ typedef enum {
     BRC_VAR_OUTPUT = 2,        /* signals[index] */
     BRC_VAR_PARAMETER = 3,     /* p[index] */
     BRC_VAR_STATE = 4,         /* xc[index] */
-    BRC_VAR_DERIVATIVE = 5     /* xdot[index] */
+    BRC_VAR_DERIVATIVE = 5,    /* xdot[index] */
+    BRC_VAR_INDICATOR = 6      /* event indicator (guard element) index */
 } BrcVarKind;
 
 /* One FMI variable: a scalar (FMI 2) or an array (FMI 3, row-major elements). */
@@ -75,10 +76,32 @@ typedef struct {
        adjoint(t, xc, xd, held, hist, p, ext, bsignals, bxdot) -> (bxc, bext) */
     BrcFunction directional, adjoint;
 
-    /* State events: n_indicators event indicators
-       indicators(t, xc, xd, held, hist, p, ext) -> z (NULL while n_indicators = 0). */
+    /* State events (witness functions of blocks, docs/semantics.md E1-E8): one event
+       indicator per guard element, in the order of blockrc's layout.
+       indicators(t, xc, xd, held, hist, p, ext) -> z: the guard values;
+       witness(t, xc, xd, held, hist, p, ext) -> (z, z_rate): with their rates along
+       the flow (signs after an event, E7). NULL when n_indicators = 0. */
     int n_indicators;
-    const BrcFunction *indicators;
+    const BrcFunction *indicators, *witness;
+    const signed char *watch;      /* per element: 1 rising, -1 falling, 0 both */
+    const char *const *indicator_names;  /* per element: "block/path:witness" */
+    /* Time events (E9): next_time(t, xc, xd, held, hist, p, ext) -> the instant each
+       announces (inf: none). NULL when n_time_events = 0. */
+    int n_time_events;
+    const BrcFunction *next_time;
+    const char *const *time_event_names;
+    /* action(t, xc, xd, held, hist, p, ext, fired, timed) -> (xc_next, xd_next): the
+       resets and updates of the fired guard elements and due time events (0/1 each,
+       E3). NULL when the model has neither. */
+    const BrcFunction *action;
+
+    /* The scheduler's constants, written from blockrc's Python sources at export. */
+    double time_tol;           /* relative: instants closer than this are one instant */
+    double event_tol;          /* width of a located crossing's bracket [s], scaled by max(1, |t|) */
+    int max_locate_iterations; /* regula falsi steps that narrow a bracket (co-simulation) */
+    int max_event_iterations;  /* rounds at one instant before an error (E5) */
+    double zeno_gap;           /* [s] state events closer than this count as accumulating (E6) */
+    int zeno_events;           /* that many in a row stop the run (E6) */
 
     /* Integer-tick clock: instant of tick n is (n * tick_num) / tick_den [s]. */
     int n_rates;
