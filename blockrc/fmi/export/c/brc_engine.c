@@ -752,6 +752,7 @@ static int any_crossed(const BrcModel *m, const double *signs, const double *g) 
 static int locate(BrcEngine *e, double lo, const double *x_lo, double hi, double tol, double *t_star) {
     const BrcModel *m = e->m;
     int n = m->n_indicators, side = 0;
+    const double t_node = lo; /* the flow starts at the node, wherever the bracket has moved */
     for (int it = 0; it < m->max_locate_iterations; it++) {
         double width = hi - lo;
         if (width <= tol) break;
@@ -766,7 +767,7 @@ static int locate(BrcEngine *e, double lo, const double *x_lo, double hi, double
         /* strictly inside, at least a small fraction from either end */
         double margin = fmin(0.25 * width, fmax(0.5 * tol, 1e-3 * width));
         t_m = fmin(fmax(t_m, lo + margin), hi - margin);
-        if (guards_on_flow(e, lo, x_lo, t_m, e->loc_g)) return -1;
+        if (guards_on_flow(e, t_node, x_lo, t_m, e->loc_g)) return -1;
         if (any_crossed(m, e->loc_s, e->loc_g)) {
             hi = t_m;
             memcpy(e->loc_ghi, e->loc_g, sizeof(double) * n);
