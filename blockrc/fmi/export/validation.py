@@ -29,6 +29,7 @@ from ...errors import FmuError
 from ...framework.diagram import Diagram, DiagramBuilder
 from ...simulation.options import SimulationOptions
 from ...simulation.simulator import simulate
+from .codegen import INSTANT_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -142,7 +143,7 @@ EVENT_SIDE_S = 1e-10
 
 def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndarray]], native: Any,
              before_events: frozenset[str] = frozenset(), pre_event_rows: Optional[np.ndarray] = None,
-             event_outputs: frozenset[str] = frozenset()) -> float:
+             event_outputs: frozenset[str] = frozenset(), after_events: frozenset[str] = frozenset()) -> float:
     """Largest scaled error of the FMU's outputs against blockrc's dense output.
 
     Outputs in ``before_events`` are compared with blockrc's value just before
@@ -150,7 +151,10 @@ def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndar
     (default: every row after the first). Outputs in ``event_outputs`` (they jump
     at state or time events, whose instants the importer locates) are compared
     with blockrc's value just before the instant on ``pre_event_rows`` and just
-    after it on the rows that follow them.
+    after it on the rows that follow them. Outputs in ``after_events`` show the
+    values after the events at their time and at the instants within rounding of
+    it (co-simulation moves a communication point onto an event instant that
+    close): they are compared with blockrc's value just after that window.
     """
     worst = 0.0
     end = float(np.asarray(native.time)[-1]) if len(native.time) else 0.0
@@ -162,6 +166,8 @@ def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndar
             post = np.r_[False, pre_event_rows[:-1]]
             side = EVENT_SIDE_S * np.maximum(1.0, np.abs(times))
             times = np.where(pre_event_rows, times - side, np.where(post, np.minimum(times + side, end), times))
+        elif base in after_events:
+            times = np.minimum(times + INSTANT_TOLERANCE * np.maximum(1.0, np.abs(times)), end)
         elif base in before_events:
             rows = pre_event_rows if pre_event_rows is not None else times > 0
             if pre_event_rows is None:
@@ -352,7 +358,10 @@ def validate_export(
             raise FmuError("restoring a saved FMU state does not reproduce the step", block=diagram.name,
                            found="different outputs after fmiSetFMUState")
         checks["state_restore"] = "exact"
-        err = _compare(times, columns, native, held_outputs | event_outputs if deferred_events else frozenset())
+        if deferred_events:
+            err = _compare(times, columns, native, held_outputs | event_outputs)
+        else:
+            err = _compare(times, columns, native, after_events=event_outputs)
         bound = spec.cs_tolerance
     checks["max_scaled_error"] = err
     if not err <= bound:
