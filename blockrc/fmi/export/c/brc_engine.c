@@ -160,11 +160,13 @@ static int brc_event_indicators(BrcEngine *e, double *z, size_t n) {
 }
 
 static void brc_set_time(BrcEngine *e, double t) {
+    if (t != e->t) e->settled = 0;
     e->t = t;
     e->signals_valid = 0;
 }
 
 static void brc_set_states(BrcEngine *e, const double *x) {
+    if (memcmp(e->xc, x, sizeof(double) * e->m->n_xc) != 0) e->settled = 0;
     memcpy(e->xc, x, sizeof(double) * e->m->n_xc);
     e->signals_valid = 0;
 }
@@ -376,6 +378,7 @@ static void reset_events(BrcEngine *e) {
     for (int i = 0; i < m->n_time_events; i++) e->next_times[i] = INFINITY;
     e->announced = 0;
     e->has_pending = 0;
+    e->settled = 0;
     e->last_state_event = -INFINITY;
     e->short_gaps = 0;
 }
@@ -574,7 +577,9 @@ static int iterate(BrcEngine *e, BrcEventInfo *info, int *acted) {
 }
 
 /* The located crossing, if any (E1): in model exchange the importer located it, so the
-   crossed elements are found from the signs; the others' signs move on. */
+   crossed elements are found from the signs; the others' signs move on. Nothing has
+   moved since the last instant if the run is still where that instant left it (an
+   element it left on zero does not cross again, E7). */
 static int crossing_now(BrcEngine *e, int detect, int *any) {
     const BrcModel *m = e->m;
     int n = m->n_indicators;
@@ -585,7 +590,7 @@ static int crossing_now(BrcEngine *e, int detect, int *any) {
         for (int i = 0; i < n; i++) *any += e->ev_fired[i] > 0;
         return 0;
     }
-    if (!detect) return 0;
+    if (!detect || e->settled) return 0;
     fill_history(e, e->t, e->t);
     if (eval_guards(e, e->t, e->xc, e->ev_g, NULL)) return -1;
     for (int i = 0; i < n; i++) {
@@ -640,6 +645,7 @@ static int instant(BrcEngine *e, int detect, BrcEventInfo *info) {
         for (int i = 0; i < m->n_time_events; i++) again |= e->next_times[i] <= t + tol;
         if (!again) break;
     }
+    e->settled = 1;
     e->signals_valid = 0;
     return 0;
 }
@@ -663,7 +669,7 @@ static int brc_missed_event(const BrcEngine *e, double *event_time) {
 
 static int brc_completed_step(BrcEngine *e) {
     const BrcModel *m = e->m;
-    if (!m->n_indicators || !e->announced) return 0;
+    if (!m->n_indicators || !e->announced || e->settled) return 0;
     fill_history(e, e->t, e->t);
     if (eval_guards(e, e->t, e->xc, e->ev_g, NULL)) return 0;
     int due = 0;
@@ -870,6 +876,7 @@ static int interval(BrcEngine *e, double ta, double tb) {
         }
     }
     e->t = tb;
+    e->settled = 0;
     e->signals_valid = 0;
     return 0;
 }
@@ -933,6 +940,7 @@ static int brc_copy_state(BrcEngine *dst, const BrcEngine *src) {
     memcpy(dst->next_times, src->next_times, sizeof(double) * m->n_time_events);
     dst->announced = src->announced;
     dst->has_pending = src->has_pending;
+    dst->settled = src->settled;
     dst->last_state_event = src->last_state_event;
     dst->short_gaps = src->short_gaps;
     dst->signals_valid = 0;
@@ -964,7 +972,7 @@ static BrcEngine *brc_clone(const BrcEngine *e) {
 #define BRC_STATE_MAGIC 4242.0
 #define BRC_STATE_FORMAT 3.0
 #define BRC_HEADER 4
-#define BRC_SCALARS 20
+#define BRC_SCALARS 21
 
 /* FNV-1a hash of the instantiation token: a state of another FMU is refused. */
 static double token_hash(const char *token) {
@@ -988,7 +996,7 @@ static void brc_serialize(const BrcEngine *e, double *out) {
         e->t, e->ext_time, (double)e->has_tick, (double)e->next_tick, (double)e->started, (double)e->phase,
         e->start_time, (double)e->solver, e->rtol, e->atol, e->fixed_step, e->h_next, (double)e->n_events,
         (double)e->n_steps, (double)e->n_rejected, (double)e->n_breaks, (double)e->announced,
-        (double)e->has_pending, e->last_state_event, (double)e->short_gaps};
+        (double)e->has_pending, e->last_state_event, (double)e->short_gaps, (double)e->settled};
     size_t k = 0;
     memcpy(out, head, sizeof(head));
     k += BRC_HEADER + BRC_SCALARS;
@@ -1036,6 +1044,7 @@ static int brc_deserialize(BrcEngine *e, const double *in, size_t n) {
     e->has_pending = (int)s[17];
     e->last_state_event = s[18];
     e->short_gaps = (long long)s[19];
+    e->settled = (int)s[20];
     e->signals_valid = 0;
     size_t k = BRC_HEADER + BRC_SCALARS;
 #define GET(ptr, cnt) do { if (k + (size_t)(cnt) > n) return -1; memcpy((ptr), in + k, sizeof(double) * (size_t)(cnt)); k += (size_t)(cnt); } while (0)

@@ -46,6 +46,7 @@ typedef struct {
     double *next_times;        /* the instant each time event announced */
     int announced;             /* the time events were asked once (at the first instant) */
     int has_pending;           /* co-simulation: a located crossing waits at e->t */
+    int settled;               /* time and states are those the last instant left (E7: seen) */
     double *pending;           /* its guard elements (0/1) */
     double last_state_event;   /* instant of the last state event (Zeno check) */
     long long short_gaps;      /* consecutive state events closer than zeno_gap */
