@@ -29,7 +29,7 @@ from ...errors import FmuError
 #: Shared C sources, in the order ``fmu.c`` includes them (the FMI functions last).
 SHARED_SOURCES = ("brc_solver.c", "brc_engine.c", "brc_access.c")
 #: Shared C headers copied into ``sources/``.
-SHARED_HEADERS = ("brc_model.h", "brc_engine.h", "brc_solver.h", "brc_access.h", "brc_fmi.h")
+SHARED_HEADERS = ("brc_model.h", "brc_engine.h", "brc_solver.h", "brc_access.h", "brc_fmi.h", "brc_fmi_api.h")
 #: Generated C, included after the shared engine and before the FMI functions.
 GENERATED_SOURCES = ("model_equations.c", "model.c")
 #: What the FMI 2 and FMI 3 functions share (it reads the generated ``brc_model``).

@@ -86,13 +86,23 @@ static int brc_set_debug_logging(BrcInstance *c, int logging_on, size_t n, const
     return BRC_OK;
 }
 
-static void brc_setup(BrcInstance *c, int tolerance_defined, double tolerance, double start_time) {
+static int brc_setup(BrcInstance *c, int tolerance_defined, double tolerance, double start_time,
+                     int stop_time_defined, double stop_time) {
+    (void)stop_time_defined;
+    (void)stop_time;
     c->e->start_time = start_time;
     brc_set_time(c->e, start_time);
     if (tolerance_defined && tolerance > 0) {
         c->e->rtol = tolerance;
         c->e->atol = tolerance * 1e-2;
     }
+    return BRC_OK;
+}
+
+static int brc_enter_initialization(BrcInstance *c) {
+    c->e->phase = BRC_PHASE_INITIALIZATION;
+    c->e->signals_valid = 0;
+    return BRC_OK;
 }
 
 static int brc_exit_initialization(BrcInstance *c, const char *function) {

@@ -48,7 +48,11 @@ static void brc_free_instance(BrcInstance *c);
 
 static int brc_set_debug_logging(BrcInstance *c, int logging_on, size_t n, const char *const categories[],
                                  const char *function);
-static void brc_setup(BrcInstance *c, int tolerance_defined, double tolerance, double start_time);
+/* The experiment: start time, tolerance (overrides the solver's rtol; atol = tolerance / 100);
+   the stop time is not needed. */
+static int brc_setup(BrcInstance *c, int tolerance_defined, double tolerance, double start_time,
+                     int stop_time_defined, double stop_time);
+static int brc_enter_initialization(BrcInstance *c);
 static int brc_exit_initialization(BrcInstance *c, const char *function);
 
 static int brc_get_values(BrcInstance *c, const unsigned int *vr, size_t nvr, double *values, size_t n,

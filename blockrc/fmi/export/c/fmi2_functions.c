@@ -34,8 +34,9 @@ typedef struct {
     fmi2CallbackFunctions cb;
 } Fmi2Instance;
 
-#define BASE(comp) (&((Fmi2Instance *)(comp))->base)
-#define STATUS(rc) ((fmi2Status)(rc))
+/* The words in which FMI 2 differs from FMI 3; brc_fmi_api.h defines the common functions. */
+#define FMI_WORDS(pick) pick(2, Component, Real, FMUstate, GetDerivatives)
+#include "brc_fmi_api.h"
 
 static void emit2(const BrcInstance *base, int status, const char *category, const char *text) {
     const Fmi2Instance *c = (const Fmi2Instance *)base;
@@ -45,10 +46,6 @@ static void emit2(const BrcInstance *base, int status, const char *category, con
 /* ------------------------------------------------------------------ common */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
-
-fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t n, const fmi2String categories[]) {
-    return STATUS(brc_set_debug_logging(BASE(comp), loggingOn, n, categories, "fmi2SetDebugLogging"));
-}
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
@@ -71,40 +68,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return c;
 }
 
-void fmi2FreeInstance(fmi2Component comp) {
-    if (!comp) return;
-    brc_free_instance(BASE(comp));
-    free(comp);
-}
-
 fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
-    (void)stopTimeDefined;
-    (void)stopTime;
-    brc_setup(BASE(comp), toleranceDefined, tolerance, startTime);
-    return fmi2OK;
+    return STATUS(brc_setup(BASE(comp), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime));
 }
 
-fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
-    BrcEngine *e = BASE(comp)->e;
-    e->phase = BRC_PHASE_INITIALIZATION;
-    e->signals_valid = 0;
-    return fmi2OK;
-}
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
-    return STATUS(brc_exit_initialization(BASE(comp), "fmi2ExitInitializationMode"));
-}
-
-fmi2Status fmi2Terminate(fmi2Component comp) {
-    BASE(comp)->e->phase = BRC_PHASE_TERMINATED;
-    return fmi2OK;
-}
-
-fmi2Status fmi2Reset(fmi2Component comp) {
-    brc_reset(BASE(comp)->e);
-    return fmi2OK;
-}
+fmi2Status fmi2EnterInitializationMode(fmi2Component comp) { return STATUS(brc_enter_initialization(BASE(comp))); }
 
 /* ------------------------------------------------------------------ values */
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
@@ -133,30 +102,6 @@ BRC_NO_SET(fmi2SetBoolean, fmi2Boolean)
 BRC_NO_SET(fmi2SetString, fmi2String)
 
 /* ------------------------------------------------------------------ FMU state */
-fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
-    return STATUS(brc_get_state(BASE(comp), state, "fmi2GetFMUstate"));
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
-    return STATUS(brc_set_state(BASE(comp), state, "fmi2SetFMUstate"));
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
-    (void)comp;
-    brc_free_state(state);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size) {
-    (void)comp;
-    *size = brc_state_bytes(state);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte serialized[], size_t size) {
-    return STATUS(brc_serialize_state(BASE(comp), state, (unsigned char *)serialized, size, "fmi2SerializeFMUstate"));
-}
-
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serialized[], size_t size,
                                    fmi2FMUstate *state) {
     return STATUS(brc_deserialize_state(BASE(comp), (const unsigned char *)serialized, size, state,
@@ -173,62 +118,10 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
 }
 
 /* ------------------------------------------------------------------ model exchange */
-fmi2Status fmi2EnterEventMode(fmi2Component comp) {
-    (void)comp;
-    return fmi2OK;
-}
-
 fmi2Status fmi2NewDiscreteStates(fmi2Component comp, fmi2EventInfo *info) {
-    BrcEventInfo ev;
-    int rc = brc_update_discrete_states(BASE(comp), &ev, "fmi2NewDiscreteStates");
-    if (rc == BRC_ERROR) return fmi2Error;
-    info->newDiscreteStatesNeeded = ev.discrete_states_need_update ? fmi2True : fmi2False;
-    info->terminateSimulation = ev.terminate ? fmi2True : fmi2False;
-    info->nominalsOfContinuousStatesChanged = ev.nominals_changed ? fmi2True : fmi2False;
-    info->valuesOfContinuousStatesChanged = ev.values_changed ? fmi2True : fmi2False;
-    info->nextEventTimeDefined = ev.next_time_defined ? fmi2True : fmi2False;
-    info->nextEventTime = ev.next_time_defined ? ev.next_time : 0.0;
-    return STATUS(rc);
-}
-
-fmi2Status fmi2EnterContinuousTimeMode(fmi2Component comp) {
-    (void)comp;
-    return fmi2OK;
-}
-
-fmi2Status fmi2CompletedIntegratorStep(fmi2Component comp, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
-                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
-    (void)noSetFMUStatePriorToCurrentPoint;
-    int enter, terminate;
-    int rc = brc_completed_integrator_step(BASE(comp), &enter, &terminate, "fmi2CompletedIntegratorStep");
-    *enterEventMode = enter ? fmi2True : fmi2False;
-    *terminateSimulation = terminate ? fmi2True : fmi2False;
-    return STATUS(rc);
-}
-
-fmi2Status fmi2SetTime(fmi2Component comp, fmi2Real time) {
-    brc_set_time(BASE(comp)->e, time);
-    return fmi2OK;
-}
-
-fmi2Status fmi2SetContinuousStates(fmi2Component comp, const fmi2Real x[], size_t nx) {
-    return STATUS(brc_set_continuous_states(BASE(comp), x, nx, "fmi2SetContinuousStates"));
-}
-
-fmi2Status fmi2GetDerivatives(fmi2Component comp, fmi2Real derivatives[], size_t nx) {
-    return STATUS(brc_get_derivatives(BASE(comp), derivatives, nx, "fmi2GetDerivatives"));
-}
-
-fmi2Status fmi2GetEventIndicators(fmi2Component comp, fmi2Real eventIndicators[], size_t ni) {
-    return STATUS(brc_get_event_indicators(BASE(comp), eventIndicators, ni, "fmi2GetEventIndicators"));
-}
-
-fmi2Status fmi2GetContinuousStates(fmi2Component comp, fmi2Real x[], size_t nx) {
-    return STATUS(brc_get_continuous_states(BASE(comp), x, nx, "fmi2GetContinuousStates"));
-}
-
-fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component comp, fmi2Real x_nominal[], size_t nx) {
-    return STATUS(brc_get_nominals(BASE(comp), x_nominal, nx, "fmi2GetNominalsOfContinuousStates"));
+    return update_discrete_states(comp, &info->newDiscreteStatesNeeded, &info->terminateSimulation,
+                                  &info->nominalsOfContinuousStatesChanged, &info->valuesOfContinuousStatesChanged,
+                                  &info->nextEventTimeDefined, &info->nextEventTime, "fmi2NewDiscreteStates");
 }
 
 /* ------------------------------------------------------------------ co-simulation */

@@ -26,8 +26,9 @@ typedef struct {
     fmi3LogMessageCallback logger;
 } Fmi3Inst;
 
-#define BASE(inst) (&((Fmi3Inst *)(inst))->base)
-#define STATUS(rc) ((fmi3Status)(rc))
+/* The words in which FMI 3 differs from FMI 2; brc_fmi_api.h defines the common functions. */
+#define FMI_WORDS(pick) pick(3, Instance, Float64, FMUState, GetContinuousStateDerivatives)
+#include "brc_fmi_api.h"
 
 static void emit3(const BrcInstance *base, int status, const char *category, const char *text) {
     const Fmi3Inst *c = (const Fmi3Inst *)base;
@@ -40,10 +41,6 @@ static fmi3Status unsupported(fmi3Instance inst, const char *function) {
 
 /* ------------------------------------------------------------------ life cycle */
 const char *fmi3GetVersion(void) { return fmi3Version; }
-
-fmi3Status fmi3SetDebugLogging(fmi3Instance inst, fmi3Boolean loggingOn, size_t n, const fmi3String categories[]) {
-    return STATUS(brc_set_debug_logging(BASE(inst), loggingOn, n, categories, "fmi3SetDebugLogging"));
-}
 
 static fmi3Instance instantiate(fmi3String name, fmi3String token, fmi3Boolean loggingOn, fmi3InstanceEnvironment env,
                                 fmi3LogMessageCallback logger, int cosim, const char *function) {
@@ -106,38 +103,10 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
     return NULL;
 }
 
-void fmi3FreeInstance(fmi3Instance inst) {
-    if (!inst) return;
-    brc_free_instance(BASE(inst));
-    free(inst);
-}
-
 fmi3Status fmi3EnterInitializationMode(fmi3Instance inst, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
-    (void)stopTimeDefined;
-    (void)stopTime;
-    brc_setup(BASE(inst), toleranceDefined, tolerance, startTime);
-    BASE(inst)->e->phase = BRC_PHASE_INITIALIZATION;
-    return fmi3OK;
-}
-
-fmi3Status fmi3ExitInitializationMode(fmi3Instance inst) {
-    return STATUS(brc_exit_initialization(BASE(inst), "fmi3ExitInitializationMode"));
-}
-
-fmi3Status fmi3EnterEventMode(fmi3Instance inst) {
-    (void)inst;
-    return fmi3OK;
-}
-
-fmi3Status fmi3Terminate(fmi3Instance inst) {
-    BASE(inst)->e->phase = BRC_PHASE_TERMINATED;
-    return fmi3OK;
-}
-
-fmi3Status fmi3Reset(fmi3Instance inst) {
-    brc_reset(BASE(inst)->e);
-    return fmi3OK;
+    brc_setup(BASE(inst), toleranceDefined, tolerance, startTime, stopTimeDefined, stopTime);
+    return STATUS(brc_enter_initialization(BASE(inst)));
 }
 
 /* ------------------------------------------------------------------ values */
@@ -216,30 +185,6 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance inst, fmi3ValueReference dep
 }
 
 /* ------------------------------------------------------------------ FMU state */
-fmi3Status fmi3GetFMUState(fmi3Instance inst, fmi3FMUState *state) {
-    return STATUS(brc_get_state(BASE(inst), state, "fmi3GetFMUState"));
-}
-
-fmi3Status fmi3SetFMUState(fmi3Instance inst, fmi3FMUState state) {
-    return STATUS(brc_set_state(BASE(inst), state, "fmi3SetFMUState"));
-}
-
-fmi3Status fmi3FreeFMUState(fmi3Instance inst, fmi3FMUState *state) {
-    (void)inst;
-    brc_free_state(state);
-    return fmi3OK;
-}
-
-fmi3Status fmi3SerializedFMUStateSize(fmi3Instance inst, fmi3FMUState state, size_t *size) {
-    (void)inst;
-    *size = brc_state_bytes(state);
-    return fmi3OK;
-}
-
-fmi3Status fmi3SerializeFMUState(fmi3Instance inst, fmi3FMUState state, fmi3Byte serialized[], size_t size) {
-    return STATUS(brc_serialize_state(BASE(inst), state, serialized, size, "fmi3SerializeFMUState"));
-}
-
 fmi3Status fmi3DeserializeFMUState(fmi3Instance inst, const fmi3Byte serialized[], size_t size, fmi3FMUState *state) {
     return STATUS(brc_deserialize_state(BASE(inst), serialized, size, state, "fmi3DeserializeFMUState"));
 }
@@ -316,56 +261,9 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance inst, fmi3Boolean *discreteStat
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    BrcEventInfo ev;
-    int rc = brc_update_discrete_states(BASE(inst), &ev, "fmi3UpdateDiscreteStates");
-    if (rc == BRC_ERROR) return fmi3Error;
-    *discreteStatesNeedUpdate = ev.discrete_states_need_update ? fmi3True : fmi3False;
-    *terminateSimulation = ev.terminate ? fmi3True : fmi3False;
-    *nominalsOfContinuousStatesChanged = ev.nominals_changed ? fmi3True : fmi3False;
-    *valuesOfContinuousStatesChanged = ev.values_changed ? fmi3True : fmi3False;
-    *nextEventTimeDefined = ev.next_time_defined ? fmi3True : fmi3False;
-    *nextEventTime = ev.next_time_defined ? ev.next_time : 0.0;
-    return STATUS(rc);
-}
-
-fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance inst) {
-    (void)inst;
-    return fmi3OK;
-}
-
-fmi3Status fmi3CompletedIntegratorStep(fmi3Instance inst, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
-                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
-    (void)noSetFMUStatePriorToCurrentPoint;
-    int enter, terminate;
-    int rc = brc_completed_integrator_step(BASE(inst), &enter, &terminate, "fmi3CompletedIntegratorStep");
-    *enterEventMode = enter ? fmi3True : fmi3False;
-    *terminateSimulation = terminate ? fmi3True : fmi3False;
-    return STATUS(rc);
-}
-
-fmi3Status fmi3SetTime(fmi3Instance inst, fmi3Float64 time) {
-    brc_set_time(BASE(inst)->e, time);
-    return fmi3OK;
-}
-
-fmi3Status fmi3SetContinuousStates(fmi3Instance inst, const fmi3Float64 x[], size_t nx) {
-    return STATUS(brc_set_continuous_states(BASE(inst), x, nx, "fmi3SetContinuousStates"));
-}
-
-fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance inst, fmi3Float64 derivatives[], size_t nx) {
-    return STATUS(brc_get_derivatives(BASE(inst), derivatives, nx, "fmi3GetContinuousStateDerivatives"));
-}
-
-fmi3Status fmi3GetEventIndicators(fmi3Instance inst, fmi3Float64 eventIndicators[], size_t ni) {
-    return STATUS(brc_get_event_indicators(BASE(inst), eventIndicators, ni, "fmi3GetEventIndicators"));
-}
-
-fmi3Status fmi3GetContinuousStates(fmi3Instance inst, fmi3Float64 x[], size_t nx) {
-    return STATUS(brc_get_continuous_states(BASE(inst), x, nx, "fmi3GetContinuousStates"));
-}
-
-fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance inst, fmi3Float64 nominals[], size_t nx) {
-    return STATUS(brc_get_nominals(BASE(inst), nominals, nx, "fmi3GetNominalsOfContinuousStates"));
+    return update_discrete_states(inst, discreteStatesNeedUpdate, terminateSimulation,
+                                  nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged,
+                                  nextEventTimeDefined, nextEventTime, "fmi3UpdateDiscreteStates");
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance inst, size_t *n) {
