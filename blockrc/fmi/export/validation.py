@@ -163,7 +163,7 @@ def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndar
         times = np.asarray(result_times, dtype=float).copy()
         values = np.asarray(column, dtype=float).reshape(len(times), -1)
         if base in event_outputs and pre_event_rows is not None:
-            post = np.r_[False, pre_event_rows[:-1]]
+            post = np.r_[False, times[1:] == times[:-1]]  # every later row of an instant
             side = EVENT_SIDE_S * np.maximum(1.0, np.abs(times))
             times = np.where(pre_event_rows, times - side, np.where(post, np.minimum(times + side, end), times))
         elif base in after_events:
@@ -320,8 +320,8 @@ def validate_export(
     communication point read inputs, so they are processed at the start of the
     next step): they are compared with blockrc's value just before each point.
     ``event_outputs`` are the outputs that jump at state or time events: in Model
-    Exchange the two rows FMPy records at an event are compared with blockrc's
-    values just before and just after it.
+    Exchange the first of the rows FMPy records at an event instant is compared
+    with blockrc's value just before it, the others with the value just after.
     """
     import fmpy
     from fmpy.validation import validate_fmu
@@ -347,8 +347,11 @@ def validate_export(
     if fmi_type == "me":
         res = run_me(fmu, md, spec, widths)
         times = res["time"]
+        # FMPy records an event as two rows (or more, if another event follows at the
+        # same instant): the first shows the values before it
         pre_event = np.zeros(len(times), dtype=bool)
-        pre_event[:-1] = times[:-1] == times[1:]  # FMPy records an event as two rows
+        pre_event[:-1] = times[:-1] == times[1:]
+        pre_event[1:] &= times[1:] != times[:-1]
         err = _compare(times, {v.name: (v, res[v.name]) for v in _outputs(md)}, native, held_outputs, pre_event,
                        event_outputs)
         bound = spec.me_tolerance
