@@ -23,9 +23,9 @@ from fmpy import instantiate_fmu, read_model_description
 from fmpy.validation import validate_fmu
 
 from blockrc import DiagramBuilder, Sum, TransferFunction, simulate
-from blockrc.blocks import PulseTrain, Step, ZeroOrderHold
+from blockrc.blocks import Integrator, PulseTrain, Saturation, Step, ZeroOrderHold
 from blockrc.cli.model_file import load_model
-from blockrc.fmi.export import export_fmu
+from blockrc.fmi.export import ValidationSpec, export_fmu
 
 ROOT = Path(__file__).resolve().parents[2]
 BALL = dict(h0=1.0, e=0.8, g=9.81, rest_speed=0.01)
@@ -261,3 +261,41 @@ def test_time_events_in_co_simulation_match_native(event_fmus: dict[str, Path], 
     t = np.asarray(res["time"])
     ref = np.asarray(native.sample("y", t)).reshape(-1)
     assert np.max(np.abs(np.asarray(res["y"]) - ref)) < 1e-6
+
+
+@pytest.mark.parametrize(("version", "kind"), [(3, "me"), (2, "cs")])
+def test_relay_oscillator_switches_at_the_closed_form_half_period(tmp_path: Path, version: int, kind: str) -> None:
+    """Two witnesses (switch on rising, off falling) set the relay's mode: tau ln((1 + h) / (1 - h))."""
+    path = tmp_path / "relay.fmu"
+    diagram = load_model(ROOT / "models" / "relay_oscillator.py").build({"tau": 0.5, "hysteresis": 0.2})
+    report = export_fmu(diagram, path, version, kind, stop_time=3.0, step_size=0.01)
+    assert report.checks["max_scaled_error"] <= 1e-8
+    if kind == "me":
+        res = fmpy.simulate_fmu(str(path), stop_time=3.0, output_interval=0.01, relative_tolerance=1e-12)
+        t, u = np.asarray(res["time"]), np.asarray(res["u"])
+        switches = t[1:][np.diff(u) != 0]
+        # y = 1 - exp(-t / tau) reaches h first, then half periods follow
+        expected = -0.5 * np.log(0.8) + 0.5 * np.log(1.2 / 0.8) * np.arange(20)
+        expected = expected[expected < 3.0]
+        assert len(switches) == len(expected) > 10
+        assert np.max(np.abs(switches - expected)) < 1e-9
+
+
+@pytest.mark.parametrize(("version", "kind"), [(2, "me"), (3, "cs")])
+def test_limited_integrator_and_saturation_under_inputs_match_native(tmp_path: Path, version: int,
+                                                                     kind: str) -> None:
+    """Limits of an integrator and the corners of a saturation, driven by an FMI input (the
+    export's own comparison with blockrc under a staircase input)."""
+    b = DiagramBuilder("limited")
+    integ = b.add(Integrator("int", [0.0], lower=-0.5, upper=0.7))
+    sat = b.add(Saturation("sat", -0.3, 0.3))
+    b.connect(integ.output("y"), sat.input("u"))
+    b.export_input(integ.input("u"), "u")
+    b.export_output(integ.output("y"), "y")
+    b.export_output(sat.output("y"), "ys")
+    spec = ValidationSpec(stop_time=3.0, step_size=0.01, input_period=0.37, amplitude=2.0)
+    report = export_fmu(b.build(), tmp_path / "limited.fmu", version, kind, validation=spec)
+    assert report.checks["max_scaled_error"] <= (1e-8 if kind == "me" else 1e-7)
+    # the integrator's upper, lower, release_upper, release_lower; the saturation's upper, lower
+    indicators = read_model_description(str(tmp_path / "limited.fmu")).numberOfEventIndicators
+    assert indicators == (6 if kind == "me" else 0)

@@ -141,6 +141,27 @@ def _input_table(md: Any, spec: ValidationSpec, widths: dict[str, int]) -> Optio
 EVENT_SIDE_S = 1e-10
 
 
+def _event_sides(times: np.ndarray, end: float) -> np.ndarray:
+    """Where to read blockrc's result for rows an importer recorded at events.
+
+    Rows closer together than :data:`EVENT_SIDE_S` are one instant (an importer may
+    record an event twice, or an empty event a rounding error after a real one):
+    its first row shows the values before it, read that far before; the others the
+    values after it, read that far after its last row. Other rows are read as they are.
+    """
+    out = times.copy()
+    side = EVENT_SIDE_S * np.maximum(1.0, np.abs(times))
+    start = 0
+    for i in range(1, len(times) + 1):
+        if i < len(times) and times[i] - times[i - 1] <= side[i]:
+            continue
+        if i - start > 1:  # rows start .. i-1 are one instant
+            out[start] = times[start] - side[start]
+            out[start + 1:i] = min(times[i - 1] + side[i - 1], end)
+        start = i
+    return out
+
+
 def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndarray]], native: Any,
              before_events: frozenset[str] = frozenset(), pre_event_rows: Optional[np.ndarray] = None,
              event_outputs: frozenset[str] = frozenset(), after_events: frozenset[str] = frozenset()) -> float:
@@ -150,11 +171,12 @@ def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndar
     the instant (a held value changes at an event) on the rows ``pre_event_rows``
     (default: every row after the first). Outputs in ``event_outputs`` (they jump
     at state or time events, whose instants the importer locates) are compared
-    with blockrc's value just before the instant on ``pre_event_rows`` and just
-    after it on the rows that follow them. Outputs in ``after_events`` show the
-    values after the events at their time and at the instants within rounding of
-    it (co-simulation moves a communication point onto an event instant that
-    close): they are compared with blockrc's value just after that window.
+    with blockrc's value just before the instant on its first row and just after
+    it on the others (:func:`_event_sides`; Model Exchange, ``pre_event_rows``
+    given). Outputs in ``after_events`` show the values after the events at
+    their time and at the instants within rounding of it (co-simulation moves a
+    communication point onto an event instant that close): they are compared
+    with blockrc's value just after that window.
     """
     worst = 0.0
     end = float(np.asarray(native.time)[-1]) if len(native.time) else 0.0
@@ -163,9 +185,7 @@ def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndar
         times = np.asarray(result_times, dtype=float).copy()
         values = np.asarray(column, dtype=float).reshape(len(times), -1)
         if base in event_outputs and pre_event_rows is not None:
-            post = np.r_[False, times[1:] == times[:-1]]  # every later row of an instant
-            side = EVENT_SIDE_S * np.maximum(1.0, np.abs(times))
-            times = np.where(pre_event_rows, times - side, np.where(post, np.minimum(times + side, end), times))
+            times = _event_sides(times, end)
         elif base in after_events:
             times = np.minimum(times + INSTANT_TOLERANCE * np.maximum(1.0, np.abs(times)), end)
         elif base in before_events:
