@@ -3,6 +3,9 @@
  * The engine replays blockrc's hybrid scheduler (blockrc/simulation/simulator.py)
  * in C: sample instants are exact integer ticks; at a tick the periodic blocks of
  * the rates that hit are evaluated and updated in one generated event function;
+ * state events (zero crossings of the blocks' witnesses) and time events follow
+ * rules E1-E9 of docs/semantics.md, with the generated witness, action and
+ * next-time functions;
  * between ticks the continuous state is integrated over intervals that also end
  * at the breakpoints of delayed reads (recorded interval ends plus the delay), and
  * every interval's delayed signals are kept as Chebyshev-Lobatto pieces, exactly
@@ -46,8 +49,8 @@ typedef struct {
     double *next_times;        /* the instant each time event announced */
     int announced;             /* the time events were asked once (at the first instant) */
     int has_pending;           /* co-simulation: a located crossing waits at e->t */
-    int settled;               /* time and states are those the last instant left (E7: seen) */
     double *pending;           /* its guard elements (0/1) */
+    int settled;               /* time and states are those the last instant left (E7: seen) */
     double last_state_event;   /* instant of the last state event (Zeno check) */
     long long short_gaps;      /* consecutive state events closer than zeno_gap */
     int n_breaks, cap_breaks;
@@ -106,13 +109,14 @@ static int brc_next_event_time(const BrcEngine *e, double *time);
 /* A stop time within rounding of the next event instant is moved onto it. */
 static double brc_snap_to_tick(const BrcEngine *e, double stop);
 
-/* Process the events due at the current time (co-simulation). */
+/* Process the events due at the current time (co-simulation): the instant below, with
+   the crossing the embedded solver located; Zeno behaviour is an error here. */
 static int brc_process_due_events(BrcEngine *e);
 
-/* Everything that happens at the current instant, by blockrc's rules (docs/semantics.md
-   E1-E9): the crossing that brought the run here, the time events due, the sample
-   tick, then event iteration until no guard element crosses (model exchange event
-   mode; co-simulation at every instant). */
+/* Model exchange event mode: everything that happens at the current instant, by
+   blockrc's rules (docs/semantics.md E1-E9): the crossing the importer located, the
+   time events due, the sample tick, then event iteration until no guard element
+   crosses; `info` says what changed and when the next event is. */
 static int brc_event_update(BrcEngine *e, BrcEventInfo *info);
 
 /* Whether an event instant lies before the current time (the importer stepped over it). */
