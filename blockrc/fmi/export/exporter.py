@@ -99,6 +99,11 @@ def export_fmu(
     CasADi's generated C of the fused diagram; the FMI functions, the scheduler
     (exact integer ticks, delay history) and the solvers are the shared C in
     ``blockrc/fmi/export/c``. The binary is built with gcc for Linux x86-64.
+    State and time events of the blocks (witnesses, time events) follow blockrc's
+    rules E1-E9: in Model Exchange the guards are the event indicators and the
+    event iteration runs in ``fmiNewDiscreteStates`` / ``fmiUpdateDiscreteStates``;
+    in Co-Simulation the embedded solver locates the crossings
+    (docs/fmi-export.md, "Events in Model Exchange").
 
     Parameters
     ----------
@@ -128,7 +133,9 @@ def export_fmu(
     solver : SolverSettings, optional
         The co-simulation solver (default DOPRI5, rtol 1e-10, atol 1e-12).
     options : SimulationOptions, optional
-        Supplies ``nodes`` (history pieces) and ``max_interval_s``, as in blockrc.
+        Supplies ``nodes`` (history pieces and the nodes where crossings are
+        checked), ``max_interval_s`` and the event constants (``event_tol_s``,
+        ``max_event_iterations``, ``zeno_gap_s``, ``zeno_events``), as in blockrc.
     output_derivatives : bool
         Also generate d/dt of the outputs (FMI ``maxOutputDerivativeOrder=1``,
         ``fmi2GetRealOutputDerivatives`` / ``fmi3GetOutputDerivatives``).
