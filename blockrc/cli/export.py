@@ -64,7 +64,8 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     kind = " and ".join({"me": "Model Exchange", "cs": "Co-Simulation"}[i] for i in report.interfaces)
     print(f"wrote {report.path} (FMI {report.fmi_version}, {kind}, identifier {report.identifier}) "
           f"in {time.perf_counter() - start:.1f} s")
-    print(f"  event functions: {report.rate_sets}, delayed reads: {report.delays}")
+    print(f"  event functions: {report.rate_sets}, delayed reads: {report.delays}, "
+          f"event indicators: {report.indicators}, time events: {report.time_events}")
     for name, value in report.checks.items():
         print(f"  {name}: {value}")
     for warning in report.warnings:

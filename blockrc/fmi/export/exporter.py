@@ -41,6 +41,10 @@ class ExportReport:
         Number of generated event functions (sets of rates that hit together).
     delays : int
         Delayed reads carried by the C history.
+    indicators : int
+        Guard elements of the witnesses (the event indicators in Model Exchange).
+    time_events : int
+        Time events the blocks declare.
     checks : dict
         Validation results (name -> measured value or message); empty when
         ``validate=False``. For ``"both"`` the keys are prefixed ``me_`` / ``cs_``.
@@ -56,6 +60,8 @@ class ExportReport:
     delays: int
     checks: dict[str, object] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    indicators: int = 0
+    time_events: int = 0
 
     @property
     def interfaces(self) -> tuple[str, ...]:
@@ -226,7 +232,7 @@ def export_fmu(
             raise FmuError("the FMU could not be written", found=str(path),
                            reason=exc.strerror or str(exc)) from exc
     return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks,
-                        tuple(variables.warnings))
+                        tuple(variables.warnings), layout.n_witness, layout.n_time_events)
 
 
 def _quantities(units: Optional[Mapping[str, str]], quantities: Optional[Mapping[str, Any]]) -> dict[str, Quantity]:
