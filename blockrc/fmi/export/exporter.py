@@ -41,6 +41,10 @@ class ExportReport:
         Number of generated event functions (sets of rates that hit together).
     delays : int
         Delayed reads carried by the C history.
+    indicators : int
+        Guard elements of the witnesses (the event indicators in Model Exchange).
+    time_events : int
+        Time events the blocks declare.
     checks : dict
         Validation results (name -> measured value or message); empty when
         ``validate=False``. For ``"both"`` the keys are prefixed ``me_`` / ``cs_``.
@@ -56,6 +60,8 @@ class ExportReport:
     delays: int
     checks: dict[str, object] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    indicators: int = 0
+    time_events: int = 0
 
     @property
     def interfaces(self) -> tuple[str, ...]:
@@ -99,6 +105,11 @@ def export_fmu(
     CasADi's generated C of the fused diagram; the FMI functions, the scheduler
     (exact integer ticks, delay history) and the solvers are the shared C in
     ``blockrc/fmi/export/c``. The binary is built with gcc for Linux x86-64.
+    State and time events of the blocks (witnesses, time events) follow blockrc's
+    rules E1-E9: in Model Exchange the guards are the event indicators and the
+    event iteration runs in ``fmiNewDiscreteStates`` / ``fmiUpdateDiscreteStates``;
+    in Co-Simulation the embedded solver locates the crossings
+    (docs/fmi-export.md, "Events in Model Exchange").
 
     Parameters
     ----------
@@ -128,7 +139,9 @@ def export_fmu(
     solver : SolverSettings, optional
         The co-simulation solver (default DOPRI5, rtol 1e-10, atol 1e-12).
     options : SimulationOptions, optional
-        Supplies ``nodes`` (history pieces) and ``max_interval_s``, as in blockrc.
+        Supplies ``nodes`` (history pieces and the nodes where crossings are
+        checked), ``max_interval_s`` and the event constants (``event_tol_s``,
+        ``max_event_iterations``, ``zeno_gap_s``, ``zeno_events``), as in blockrc.
     output_derivatives : bool
         Also generate d/dt of the outputs (FMI ``maxOutputDerivativeOrder=1``,
         ``fmi2GetRealOutputDerivatives`` / ``fmi3GetOutputDerivatives``).
@@ -181,26 +194,20 @@ def export_fmu(
         )
     name = model_name or path.stem
     identifier = _identifier(name)
-    if layout.n_witness or layout.n_time_events:
-        leaf = next(lf for lf in flat.leaves if lf.block.witnesses or lf.block.time_events)
-        raise FmuError(
-            "exporting diagrams with state or time events is not supported yet", block=leaf.path,
-            found="witnesses or time events", hint="export a diagram whose blocks act only at sample instants",
-        )
     fused = FusedSystem(flat, layout)
     values = start_values(flat, layout)
     with_states = "me" in interfaces
     variables = build_variables(flat, layout, fmi_version, True, with_states, parameters,
-                                _quantities(units, quantities), values.xc, values.p)
+                                _quantities(units, quantities), values.xc, values.p, with_indicators=with_states)
     delays = [slot.spec.delay_s for slot in layout.delays]
     max_interval = options.max_interval_s or min(delays + [1.0])
     token = _token(name, fmi_version, fmi_type, variables, fingerprint(fused))
     gen = generate(identifier, token, flat, layout, fused, variables, values, solver, max_interval,
-                   output_derivatives, interfaces)
+                   output_derivatives, interfaces, options)
     deps = dependencies(fused, layout, variables, with_states)
     info = DescriptionInfo(name, identifier, token, fmi_version, interfaces,
                            description or f"{diagram.name} (blockrc)", stop_time, step_size, solver.rtol,
-                           output_derivatives, layout.nx)
+                           output_derivatives, layout.nx, layout.n_witness if with_states else 0)
     with tempfile.TemporaryDirectory(prefix="blockrc_fmu_") as tmp:
         root = Path(tmp) / "fmu"
         write_tree(root, fmi_version, model_description(info, variables, deps),
@@ -215,7 +222,8 @@ def export_fmu(
             for kind in interfaces:
                 found = validate_export(candidate, diagram, fmi_version, kind, spec, options,
                                         held_outputs=_held_outputs(fused, layout),
-                                        deferred_events=not gen.eager_events)
+                                        deferred_events=not gen.eager_events,
+                                        event_outputs=_event_outputs(fused, layout))
                 checks.update(found if len(interfaces) == 1 else {f"{kind}_{k}": v for k, v in found.items()})
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -224,7 +232,7 @@ def export_fmu(
             raise FmuError("the FMU could not be written", found=str(path),
                            reason=exc.strerror or str(exc)) from exc
     return ExportReport(path, identifier, fmi_version, fmi_type, len(gen.rate_sets), gen.n_delays, checks,
-                        tuple(variables.warnings))
+                        tuple(variables.warnings), layout.n_witness, layout.n_time_events)
 
 
 def _quantities(units: Optional[Mapping[str, str]], quantities: Optional[Mapping[str, Any]]) -> dict[str, Quantity]:
@@ -248,6 +256,11 @@ def _held_outputs(fused: FusedSystem, layout: Layout) -> frozenset[str]:
         if sl.stop > sl.start and ca.jacobian_sparsity(part.signals[sl.start:sl.stop], part.held).nnz():
             out.add(name)
     return frozenset(out)
+
+
+def _event_outputs(fused: FusedSystem, layout: Layout) -> frozenset[str]:
+    """Exported outputs that can jump at a state or time event (all, when the diagram has any)."""
+    return frozenset(layout.flat.outputs) if fused.has_events else frozenset()
 
 
 def _token(name: str, fmi_version: int, fmi_type: str, variables: FmuVariables, equations: str) -> str:

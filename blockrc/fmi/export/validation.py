@@ -29,6 +29,7 @@ from ...errors import FmuError
 from ...framework.diagram import Diagram, DiagramBuilder
 from ...simulation.options import SimulationOptions
 from ...simulation.simulator import simulate
+from .codegen import INSTANT_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -135,20 +136,59 @@ def _input_table(md: Any, spec: ValidationSpec, widths: dict[str, int]) -> Optio
     return np.array(rows, dtype=dtype)
 
 
+#: How far to the side of an event instant [s, scaled by max(1, |t|)] blockrc's result is
+#: read for the rows an importer records just before and just after it.
+EVENT_SIDE_S = 1e-10
+
+
+def _event_sides(times: np.ndarray, end: float) -> np.ndarray:
+    """Where to read blockrc's result for rows an importer recorded at events.
+
+    Rows closer together than :data:`EVENT_SIDE_S` are one instant (an importer may
+    record an event twice, or an empty event a rounding error after a real one):
+    its first row shows the values before it, read that far before; the others the
+    values after it, read that far after its last row. Other rows are read as they are.
+    """
+    out = times.copy()
+    side = EVENT_SIDE_S * np.maximum(1.0, np.abs(times))
+    start = 0
+    for i in range(1, len(times) + 1):
+        if i < len(times) and times[i] - times[i - 1] <= side[i]:
+            continue
+        if i - start > 1:  # rows start .. i-1 are one instant
+            out[start] = times[start] - side[start]
+            out[start + 1:i] = min(times[i - 1] + side[i - 1], end)
+        start = i
+    return out
+
+
 def _compare(result_times: np.ndarray, fmu_columns: dict[str, tuple[Any, np.ndarray]], native: Any,
-             before_events: frozenset[str] = frozenset(), pre_event_rows: Optional[np.ndarray] = None) -> float:
+             before_events: frozenset[str] = frozenset(), pre_event_rows: Optional[np.ndarray] = None,
+             event_outputs: frozenset[str] = frozenset(), after_events: frozenset[str] = frozenset()) -> float:
     """Largest scaled error of the FMU's outputs against blockrc's dense output.
 
     Outputs in ``before_events`` are compared with blockrc's value just before
     the instant (a held value changes at an event) on the rows ``pre_event_rows``
-    (default: every row after the first).
+    (default: every row after the first). Outputs in ``event_outputs`` (they jump
+    at state or time events, whose instants the importer locates) are compared
+    with blockrc's value just before the instant on its first row and just after
+    it on the others (:func:`_event_sides`; Model Exchange, ``pre_event_rows``
+    given). Outputs in ``after_events`` show the values after the events at
+    their time and at the instants within rounding of it (co-simulation moves a
+    communication point onto an event instant that close): they are compared
+    with blockrc's value just after that window.
     """
     worst = 0.0
+    end = float(np.asarray(native.time)[-1]) if len(native.time) else 0.0
     for variable, column in fmu_columns.values():
         base, idx = _elements(variable)
         times = np.asarray(result_times, dtype=float).copy()
         values = np.asarray(column, dtype=float).reshape(len(times), -1)
-        if base in before_events:
+        if base in event_outputs and pre_event_rows is not None:
+            times = _event_sides(times, end)
+        elif base in after_events:
+            times = np.minimum(times + INSTANT_TOLERANCE * np.maximum(1.0, np.abs(times)), end)
+        elif base in before_events:
             rows = pre_event_rows if pre_event_rows is not None else times > 0
             if pre_event_rows is None:
                 times, values, rows = times[rows], values[rows], np.ones(int(rows.sum()), dtype=bool)
@@ -290,6 +330,7 @@ def run_cs(
 def validate_export(
     fmu: Path, diagram: Diagram, fmi_version: int, fmi_type: str, spec: ValidationSpec, options: SimulationOptions,
     held_outputs: frozenset[str] = frozenset(), deferred_events: bool = False,
+    event_outputs: frozenset[str] = frozenset(),
 ) -> dict[str, object]:
     """Run the checks of this module on ``fmu``; raise :class:`FmuError` on the first failure.
 
@@ -298,6 +339,9 @@ def validate_export(
     value just before it. Co-Simulation with ``deferred_events`` (the events at a
     communication point read inputs, so they are processed at the start of the
     next step): they are compared with blockrc's value just before each point.
+    ``event_outputs`` are the outputs that jump at state or time events: in Model
+    Exchange the first of the rows FMPy records at an event instant is compared
+    with blockrc's value just before it, the others with the value just after.
     """
     import fmpy
     from fmpy.validation import validate_fmu
@@ -323,9 +367,13 @@ def validate_export(
     if fmi_type == "me":
         res = run_me(fmu, md, spec, widths)
         times = res["time"]
+        # FMPy records an event as two rows (or more, if another event follows at the
+        # same instant): the first shows the values before it
         pre_event = np.zeros(len(times), dtype=bool)
-        pre_event[:-1] = times[:-1] == times[1:]  # FMPy records an event as two rows
-        err = _compare(times, {v.name: (v, res[v.name]) for v in _outputs(md)}, native, held_outputs, pre_event)
+        pre_event[:-1] = times[:-1] == times[1:]
+        pre_event[1:] &= times[1:] != times[:-1]
+        err = _compare(times, {v.name: (v, res[v.name]) for v in _outputs(md)}, native, held_outputs, pre_event,
+                       event_outputs)
         bound = spec.me_tolerance
     else:
         times, columns, restored = run_cs(fmu, md, spec, widths)
@@ -333,7 +381,10 @@ def validate_export(
             raise FmuError("restoring a saved FMU state does not reproduce the step", block=diagram.name,
                            found="different outputs after fmiSetFMUState")
         checks["state_restore"] = "exact"
-        err = _compare(times, columns, native, held_outputs if deferred_events else frozenset())
+        if deferred_events:
+            err = _compare(times, columns, native, held_outputs | event_outputs)
+        else:
+            err = _compare(times, columns, native, after_events=event_outputs)
         bound = spec.cs_tolerance
     checks["max_scaled_error"] = err
     if not err <= bound:
