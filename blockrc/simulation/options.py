@@ -13,8 +13,9 @@ from ..errors import ParameterError
 PATHS = ("auto", "compiled", "interpreted")
 #: What ``record_nodes`` accepts.
 RECORD_NODES = ("auto", "all", "ends")
-#: With ``record_nodes="auto"``, intervals shorter than this fraction of the run
-#: (stop time minus start time) are recorded by their two ends.
+#: With ``record_nodes="auto"``, a sample period shorter than this fraction of the
+#: run (stop time minus start time) is fast: the intervals it bounds are recorded
+#: by their two ends.
 SHORT_INTERVAL_FRACTION = 1e-3
 #: Methods of the compiled path (CVODES; ``rk4`` compiles the whole run), any case.
 COMPILED_METHODS = ("bdf", "adams", "rk4")
@@ -54,7 +55,7 @@ class SimulationOptions:
         ``nodes - 1`` on each interval.
     max_interval_s : float, optional
         Longest integration interval. Default: the shortest transport delay, and
-        at most a twentieth of the run.
+        at most 1 s (``start_up.DEFAULT_MAX_INTERVAL_S``).
     max_steps : int
         Maximum number of integrator steps per interval.
     jit : bool
@@ -76,9 +77,11 @@ class SimulationOptions:
         output between them is then linear). ``"auto"`` (default) keeps the ends
         only where nothing is lost or the interval is short: when no signal
         varies inside the interval (no continuous state and no signal depending
-        on time: e.g. a Co-Simulation FMU between its steps), or when the
-        interval is shorter than :data:`SHORT_INTERVAL_FRACTION` of the run (a
-        fast sample rate). The delay history always uses every node.
+        on time: e.g. a Co-Simulation FMU between its steps), or when a fast
+        sample rate bounds it (the diagram's fastest sample period is shorter
+        than :data:`SHORT_INTERVAL_FRACTION` of the run and the interval is no
+        longer than that period: the samples are dense in time anyway). The
+        delay history always uses every node.
     record : sequence of str, optional
         The signals the result keeps: exported outputs or block outputs
         ``path.port``. Default ``None``: every signal. The whole-run path

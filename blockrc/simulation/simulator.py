@@ -51,7 +51,7 @@ from .options import SHORT_INTERVAL_FRACTION, SimulationOptions
 from .recording import recorded_signals
 from .result import SimulationResult
 from .run_state import RunState
-from .start_up import held_vector, initial_history, max_interval_s
+from .start_up import INSTANT_TOLERANCE, held_vector, initial_history, max_interval_s
 from .zero_crossing import crossed, first_crossing, locate, polynomial_guess, settle_signs
 
 #: Derived, immutable artefacts per diagram (numeric functions, fused graphs).
@@ -181,8 +181,9 @@ class Simulator:
         self.result.engine = self.engine.name
         self.result.recorded = recorded_signals(flat, options.record)
         self._state: Optional[RunState] = None
-        #: The length of the run asked for last (recording of short intervals).
+        #: The length of the run asked for last, and the fastest sample period (recording).
         self._span_s = 0.0
+        self._fastest_period_s = min((float(r.period) for r in flat.rates), default=math.inf)
         self._closed = False
         self._finalizer: Optional[weakref.finalize] = None
         #: The request of a block that ended the run early, if one did.
@@ -345,12 +346,12 @@ class Simulator:
             tb = min(tb, clock.to_time(st.next_tick))
         if st.next_times.size:
             tb = min(tb, float(st.next_times.min()))
-        tol = 1e-12 * max(1.0, abs(t))
+        tol = INSTANT_TOLERANCE * max(1.0, abs(t))
         while st.breaks and st.breaks[0] <= t + tol:
             st.breaks.pop(0)
         if st.breaks and st.breaks[0] < tb - tol:
             tb = st.breaks[0]
-        if tb - t > self._max_interval * (1 + 1e-12):
+        if tb - t > self._max_interval * (1 + INSTANT_TOLERANCE):
             tb = t + self._max_interval
         return t, tb
 
@@ -371,8 +372,8 @@ class Simulator:
             return choice == "ends"
         if self.constant_between_events:
             return True
-        span = self._span_s
-        return span > 0 and tb - ta < SHORT_INTERVAL_FRACTION * span
+        fastest = self._fastest_period_s
+        return fastest < SHORT_INTERVAL_FRACTION * self._span_s and tb - ta <= fastest * (1 + INSTANT_TOLERANCE)
 
     def integrate(self, ta: float, tb: float, data: IntervalData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Integrate from the current state over ``[ta, tb]``: ``(times, xc, signals)``."""

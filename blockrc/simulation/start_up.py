@@ -29,6 +29,9 @@ from .options import SimulationOptions
 
 #: Longest integration interval when no delay is shorter and the option is not set [s].
 DEFAULT_MAX_INTERVAL_S = 1.0
+#: Instants closer than this (relative to ``max(1, |t|)``) are one instant: the
+#: scheduler's bound for breakpoints, interval ends and the longest interval.
+INSTANT_TOLERANCE = 1e-12
 
 
 def max_interval_s(layout: Layout, options: SimulationOptions) -> float:
@@ -108,5 +111,5 @@ def initial_history(layout: Layout, t0: float, max_interval: float) -> tuple[lis
 
 
 __all__ = [
-    "DEFAULT_MAX_INTERVAL_S", "max_interval_s", "default_values", "held_before_first_hit", "held_vector", "initial_history",
+    "DEFAULT_MAX_INTERVAL_S", "INSTANT_TOLERANCE", "max_interval_s", "default_values", "held_before_first_hit", "held_vector", "initial_history",
 ]

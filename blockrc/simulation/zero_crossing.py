@@ -78,10 +78,14 @@ def polynomial_guess(
     return best
 
 
+#: Regula falsi steps allowed to narrow a crossing's bracket.
+LOCATE_ITERATIONS = 100
+
+
 def locate(
     guard_at: Callable[[float], np.ndarray],
     lo: float, g_lo: np.ndarray, hi: float, g_hi: np.ndarray,
-    signs: np.ndarray, rising: np.ndarray, falling: np.ndarray, tol: float, max_iterations: int = 100,
+    signs: np.ndarray, rising: np.ndarray, falling: np.ndarray, tol: float, max_iterations: int = LOCATE_ITERATIONS,
     guess: Optional[float] = None,
 ) -> tuple[float, np.ndarray]:
     """Narrow the bracket ``[lo, hi]`` of the earliest crossing to ``tol``.

@@ -19,7 +19,6 @@ Both are wrapped in ``#ifdef BRC_UNITY_BUILD``: they are compiled through
 
 from __future__ import annotations
 
-import inspect
 import re
 from dataclasses import dataclass
 from math import gcd
@@ -31,11 +30,12 @@ import numpy as np
 from ...errors import FmuError
 from ...framework.flat import FlatSystem
 from ...framework.layout import Layout
-from ...simulation.evaluation import FusedSystem, NumericSystem
 from ...framework.events import Direction
-from ...simulation.history import HistoryTrack, fit_matrix, unit_nodes
+from ...simulation.evaluation import FusedSystem, NumericSystem
+from ...simulation.history import fit_matrix, unit_nodes
 from ...simulation.options import SimulationOptions
-from ...simulation.zero_crossing import locate
+from ...simulation.start_up import INSTANT_TOLERANCE, default_values, held_vector, initial_history
+from ...simulation.zero_crossing import LOCATE_ITERATIONS
 from .continuous import ARGUMENT_NAMES, ContinuousPart, continuous_part
 from .variables import KIND_CODES, FmuVariables
 
@@ -44,12 +44,6 @@ MAX_ENUMERATED_HITS = 2_000_000
 #: Limits of the C run-time (stack buffers in brc_engine.c).
 MAX_NODES = 64
 MAX_DELAYED_VALUES = 64 * 64
-#: Instants closer than this (relative to max(1, |t|)) are one instant: blockrc's
-#: scheduler uses this bound for its breakpoints and interval ends.
-INSTANT_TOLERANCE = 1e-12
-#: Regula falsi steps that narrow a crossing's bracket (the default of
-#: :func:`blockrc.simulation.zero_crossing.locate`).
-LOCATE_ITERATIONS = int(inspect.signature(locate).parameters["max_iterations"].default)
 #: A guard element's watched directions, as ``c/brc_model.h`` codes them.
 WATCH_CODES = {Direction.RISING: 1, Direction.FALLING: -1, Direction.BOTH: 0}
 
@@ -88,45 +82,17 @@ class StartValues:
 
 def start_values(flat: FlatSystem, layout: Layout) -> StartValues:
     """The blocks' default states and parameters, and the held outputs before the
-    first hit (``g(t0, x0, 0)``: inputs taken as zero, docs/semantics.md S4)."""
-    leaves = flat.leaves
-    xc = np.concatenate([leaf.block.initial_continuous_state.reshape(-1) for leaf in leaves] + [np.zeros(0)])
-    xd = np.concatenate([leaf.block.initial_discrete_state.reshape(-1) for leaf in leaves] + [np.zeros(0)])
-    p = np.concatenate([layout.pack_params(leaf.index, leaf.block.parameters) for leaf in leaves] + [np.zeros(0)])
-    held = np.zeros(layout.n_held)
-    if layout.n_held:
-        numeric = NumericSystem(flat, layout)
-        for leaf in leaves:
-            if not leaf.is_periodic:
-                continue
-            u = [np.zeros(w) for w in leaf.input_widths] + [
-                np.zeros(leaf.input_widths[d.port_index]) for d in leaf.block.delayed_inputs
-            ]
-            for j, sid in enumerate(leaf.output_signals):
-                held[layout.held[sid]] = numeric.leaves[leaf.index].output(
-                    j, 0.0, np.zeros(0), xd[layout.xd[leaf.index]], u, p[layout.params[leaf.index]]
-                )
-    return StartValues(xc.astype(float), xd.astype(float), held, p.astype(float))
+    first hit, as a native run starts (:mod:`blockrc.simulation.start_up`)."""
+    xc, xd, p = default_values(flat, layout)
+    held = held_vector(NumericSystem(flat, layout), layout, 0.0, xd, p) if layout.n_held else np.zeros(0)
+    return StartValues(xc, xd, held, p)
 
 
-def initial_history(layout: Layout, max_interval: float, t0: float = 0.0) -> list[list[np.ndarray]]:
-    """Pieces ``[a, b, coefficients]`` of each delayed read before ``t0``, cut like
-    the scheduler cuts them (at its breakpoints, at most ``max_interval`` long)."""
-    out = []
-    for slot in layout.delays:
-        tau = slot.spec.delay_s
-        track = HistoryTrack(slot.width, layout.nodes, slot.spec.initial_history)
-        a0 = t0 - tau
-        cuts = sorted({a0, t0, *[b for b in slot.spec.history_breakpoints if a0 < b < t0]})
-        edges = [cuts[0]]
-        for b in cuts[1:]:
-            n = max(1, int(np.ceil((b - edges[-1]) / max_interval - 1e-9)))
-            start = edges[-1]
-            edges += [start + (b - start) * (k + 1) / n for k in range(n)]
-        for a, b in zip(edges[:-1], edges[1:]):
-            track.add_initial(a, b)
-        out.append([np.concatenate(([a, b], coefs.T.reshape(-1))) for a, b, coefs in track.pieces])
-    return out
+def initial_history_pieces(layout: Layout, max_interval: float, t0: float = 0.0) -> list[list[np.ndarray]]:
+    """Pieces ``[a, b, coefficients]`` of each delayed read before ``t0``, cut as a
+    native run cuts them (:func:`blockrc.simulation.start_up.initial_history`)."""
+    tracks, _ = initial_history(layout, t0, max_interval)
+    return [[track.parameter_vector(a) for a in track.starts] for track in tracks]
 
 
 def rate_combinations(flat: FlatSystem) -> list[frozenset[int]]:
@@ -295,7 +261,7 @@ def generate(
         cg.add(fn)
     equations = _unity_only(_all_static(cg.dump()),
         "model_equations.c", f"CasADi's C code of the equations of {identifier}, all static.")
-    history = initial_history(layout, max_interval)
+    history = initial_history_pieces(layout, max_interval)
     eager = not events_read_inputs(fns, rate_sets)
     model_c = _model_c(identifier, token, flat, layout, fns, rate_sets, variables, values, solver, max_interval,
                        history, eager, interfaces, options or SimulationOptions())

@@ -18,6 +18,7 @@ from ...simulation.evaluation import FusedSystem
 from ...simulation.options import SimulationOptions
 from .arguments import check_export_arguments, output_path
 from .build import compile_binary, write_tree, zip_tree
+from ...simulation.start_up import max_interval_s
 from .codegen import SolverSettings, dependencies, generate, start_values
 from .continuous import continuous_part, fingerprint
 from .model_description import DescriptionInfo, build_description, model_description
@@ -199,8 +200,7 @@ def export_fmu(
     with_states = "me" in interfaces
     variables = build_variables(flat, layout, fmi_version, True, with_states, parameters,
                                 _quantities(units, quantities), values.xc, values.p, with_indicators=with_states)
-    delays = [slot.spec.delay_s for slot in layout.delays]
-    max_interval = options.max_interval_s or min(delays + [1.0])
+    max_interval = max_interval_s(layout, options)
     token = _token(name, fmi_version, fmi_type, variables, fingerprint(fused))
     gen = generate(identifier, token, flat, layout, fused, variables, values, solver, max_interval,
                    output_derivatives, interfaces, options)

@@ -29,7 +29,7 @@ from ...errors import FmuError
 from ...framework.diagram import Diagram, DiagramBuilder
 from ...simulation.options import SimulationOptions
 from ...simulation.simulator import simulate
-from .codegen import INSTANT_TOLERANCE
+from ...simulation.start_up import INSTANT_TOLERANCE
 
 
 @dataclass(frozen=True)
