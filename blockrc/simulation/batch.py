@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import DiagramError, ParameterError, SimulationError
 from ..framework.context import Context
 from ..framework.diagram import Diagram
+from .block_functions import quiet_numpy
 from .engines import CompiledEngine
 from .options import SimulationOptions
 from .result import SimulationResult
@@ -83,9 +84,10 @@ def simulate_batch(
     for sim in sims:
         sim.initialize()
     index = 0
-    guard = InterruptGuard()
+    guard, quiet = InterruptGuard(), quiet_numpy()
     try:
         guard.__enter__()
+        quiet.__enter__()
         while True:
             guard.check()
             spans = []
@@ -111,6 +113,7 @@ def simulate_batch(
         exc.partial_result = [sim.result for sim in sims]  # type: ignore[union-attr]
         raise
     finally:
+        quiet.__exit__(None, None, None)
         guard.__exit__(None, None, None)
         for sim in sims:
             sim.close()

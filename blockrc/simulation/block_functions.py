@@ -8,6 +8,7 @@ the Python callback is called with numpy arrays.
 
 from __future__ import annotations
 
+import math
 import re
 from types import MappingProxyType
 from typing import Any, Callable, Optional
@@ -47,8 +48,23 @@ def as_column(value: Any, width: int, leaf: Leaf, what: str) -> Any:
     return col
 
 
+def quiet_numpy() -> Any:
+    """A context in which numpy's floating-point warnings are silent: a run checks
+    every value it computes and names the block that produced NaN or inf."""
+    return np.errstate(invalid="ignore", divide="ignore", over="ignore")
+
+
+def all_finite(a: np.ndarray) -> bool:
+    """Whether every element of ``a`` is finite (quick for the short vectors of blocks)."""
+    if a.size <= 32:
+        return all(map(math.isfinite, a.ravel().tolist()))
+    return bool(np.isfinite(a).all())
+
+
 def as_array(value: Any, width: int, leaf: Leaf, what: str) -> np.ndarray:
     """Turn a numeric callback's result into a 1-D float array of ``width``, or raise."""
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.ndim == 1 and value.size == width:
+        return value
     try:
         arr = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:
@@ -199,9 +215,8 @@ class NumericLeaf:
                 fired: Optional[np.ndarray] = None,
             ) -> np.ndarray:
                 params = unpacked(p)  # read-only: a callback cannot change what the next call sees
-                try:
-                    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-                        value = cb(t, BlockState(xc, xd, res, fired), u if type(u) is tuple else tuple(u), params)
+                try:  # (runs silence numpy's floating-point warnings: quiet_numpy)
+                    value = cb(t, BlockState(xc, xd, res, fired), u if type(u) is tuple else tuple(u), params)
                 except BlockrcError as exc:
                     _locate(exc, leaf)
                     raise
@@ -226,7 +241,7 @@ class NumericLeaf:
         self, j: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None
     ) -> np.ndarray:
         y = self._outputs[j](t, xc, xd, u, p, res)
-        if not np.isfinite(y).all():
+        if not all_finite(y):
             port = self.leaf.block.outputs[j].name
             raise NonFiniteValueError(
                 "block output is not finite", block=self.leaf.path, port=port, time=t, found=y,
@@ -239,7 +254,7 @@ class NumericLeaf:
     ) -> np.ndarray:
         assert self._derivative is not None
         d = self._derivative(t, xc, xd, u, p, res)
-        if not np.isfinite(d).all():
+        if not all_finite(d):
             raise NonFiniteValueError(
                 "state derivative is not finite", block=self.leaf.path, time=t, found=d,
                 hint="check the block's inputs and parameters at this time",
@@ -252,14 +267,14 @@ class NumericLeaf:
         if self._update is None:
             return xd
         xd_new = self._update(t, xc, xd, u, p, res)
-        if not np.isfinite(xd_new).all():
+        if not all_finite(xd_new):
             raise NonFiniteValueError("discrete update is not finite", block=self.leaf.path, time=t, found=xd_new)
         return xd_new
 
     def guard(self, k: int, t: float, xc: np.ndarray, xd: np.ndarray, u: list[np.ndarray], p: np.ndarray, res: Any = None) -> np.ndarray:
         """Values of witness ``k``'s guard."""
         g = self._guards[k](t, xc, xd, u, p, res)
-        if not np.isfinite(g).all():
+        if not all_finite(g):
             name = self.leaf.block.witnesses[k].name
             raise NonFiniteValueError("witness value is not finite", block=self.leaf.path, found=f"{name}: {g}", time=t)
         return g
@@ -273,7 +288,7 @@ class NumericLeaf:
         new_xc = reset(t, xc, xd, u, p, res, fired) if reset is not None else xc
         new_xd = update(t, xc, xd, u, p, res, fired) if update is not None else xd
         for what, v in (("reset", new_xc), ("update", new_xd)):
-            if not np.isfinite(v).all():
+            if not all_finite(v):
                 raise NonFiniteValueError(f"event {what} is not finite", block=self.leaf.path, time=t, found=v)
         return new_xc, new_xd
 

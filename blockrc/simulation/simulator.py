@@ -42,6 +42,7 @@ from ..framework.context import Context
 from ..framework.diagram import Diagram
 from ..framework.layout import Layout
 from ..framework.sample_time import to_fraction
+from .block_functions import all_finite, quiet_numpy
 from .engines import CompiledEngine, InterpretedEngine, IntervalData
 from .evaluation import FusedSystem, NumericSystem
 from .event_record import Event
@@ -238,7 +239,7 @@ class Simulator:
                 self.close()
                 raise
         try:
-            with InterruptGuard() as guard:
+            with InterruptGuard() as guard, quiet_numpy():
                 self.initialize()
                 try:
                     while (span := self.next_interval(stop)) is not None:
@@ -399,7 +400,7 @@ class Simulator:
             exc.context["reached"] = f"t = {ta!r} s"
             return
         t_end, (times, xs, sig) = kept
-        if np.isfinite(xs).all() and np.isfinite(sig).all():
+        if all_finite(xs) and all_finite(sig):
             self.accept(ta, t_end, data, times, xs, sig)
         exc.context["reached"] = f"t = {t_end!r} s (fails before {hi!r} s)"
         exc.context["state"] = np.array2string(xs[-1][:6], precision=4)
@@ -414,7 +415,7 @@ class Simulator:
         ends = self.records_ends_only(ta, tb) and len(times) > 2
         kept = (times[[0, -1]], xs[[0, -1]], sig[[0, -1]]) if ends else (times, xs, sig)
         inner = sig[:, self.engine.delayed_columns] if ends else sig
-        if not (np.isfinite(kept[2]).all() and np.isfinite(inner).all() and np.isfinite(xs).all()):
+        if not (all_finite(kept[2]) and all_finite(inner) and all_finite(xs)):
             self._diagnose(ta, tb, data)
             raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
         if st.final_point:  # the next interval starts with the same values
@@ -587,7 +588,7 @@ class NumericBackend:
         sim = self.sim
         st, lay = sim.state, sim.layout
         _, xc, xd = sim.engine.apply_actions(t, st.xc, self._data(), fired, timed)
-        if not (np.isfinite(xc).all() and np.isfinite(xd).all()):
+        if not (all_finite(xc) and all_finite(xd)):
             raise NonFiniteValueError("an event reset or update is not finite", time=t)
         st.xc, st.xd = xc, xd
         for slot in lay.witnesses:
@@ -673,7 +674,7 @@ class NumericBackend:
             assert isinstance(sim.engine, CompiledEngine)
             out = sim.engine.event_function(hitting)(t, st.xc, st.xd, st.held, hist, st.p, st.ext)
             sig, xd, held = (np.asarray(v).reshape(-1) for v in out)
-            if np.isfinite(sig).all() and np.isfinite(xd).all():
+            if all_finite(sig) and all_finite(xd):
                 st.xd, st.held = xd, held
             else:
                 sig = None  # evaluate block by block: names the block that produced NaN
@@ -703,7 +704,7 @@ class NumericBackend:
             for num, port, li, xs, ps, unknown in outputs
         ]
         sig, xd_next, held = fn(t, st.xc, xd, st.held, hist, p, st.ext, np.concatenate(given) if given else _EMPTY)
-        if not (np.isfinite(sig).all() and np.isfinite(xd_next).all()):
+        if not (all_finite(sig) and all_finite(xd_next)):
             return None
         st.held = held  # the outputs of this hit stand even if an update ends the run
         for num, li, xs, ps in updates:
