@@ -101,7 +101,8 @@ def _fill(target: np.ndarray, a: Any, shape: tuple[int, int]) -> None:
 
 def _densified(fn: ca.Function, names: list[str]) -> ca.Function:
     """``fn`` with dense inputs and the outputs ``names`` made dense."""
-    ins = [ca.MX.sym(fn.name_in(i), fn.size_in(i)) for i in range(fn.n_in())]
+    kind = ca.SX if fn.is_a("SXFunction") else ca.MX  # an SX wrapper costs nothing per call
+    ins = [kind.sym(fn.name_in(i), fn.size_in(i)) for i in range(fn.n_in())]
     res = fn.call({fn.name_in(i): ins[i] for i in range(fn.n_in())})
     return ca.Function(fn.name() + "_dense", ins, [ca.densify(res[n]) for n in names],
                        list(fn.name_in()), names)
