@@ -46,7 +46,7 @@ from typing import Any, Callable
 import numpy as np
 
 from blockrc.paper import PaperCase
-from blockrc.robots import load_case
+from blockrc.paper.case import load_case
 from blockrc.splines import fir_coefficients
 
 

@@ -15,9 +15,9 @@ arm_%_fmi2.fmu: arm.py $(EXPORTER)
 	$(BLOCKRC) export $< --fmi-version 2 --fmi-type $* -o $@
 arm_%_fmi3.fmu: arm.py $(EXPORTER)
 	$(BLOCKRC) export $< --fmi-version 3 --fmi-type $* -o $@
-rc_controller_cs_fmi2.fmu: rc_controller.py $(EXPORTER)
+rc_controller_cs_fmi2.fmu: rc_controller.py ../blockrc/paper/controller.py $(EXPORTER)
 	$(BLOCKRC) export $< --fmi-version 2 --fmi-type cs -o $@
-rc_controller_cs_fmi3.fmu: rc_controller.py $(EXPORTER)
+rc_controller_cs_fmi3.fmu: rc_controller.py ../blockrc/paper/controller.py $(EXPORTER)
 	$(BLOCKRC) export $< --fmi-version 3 --fmi-type cs -o $@
 closed_loop_cs_fmi3.fmu: closed_loop.py $(EXPORTER)
 	$(BLOCKRC) export $< --fmi-version 3 --fmi-type cs -o $@

@@ -8,7 +8,7 @@ units of q, qd and tau are the controller block's; e and p get rad along the
 wires (the sampled q, the generator's control points).
 """
 
-from blockrc.fmi.export.paper_models import rc_controller
+from blockrc.paper.controller import rc_controller
 
 FMU_EXPORT = {
     "description": "repetitive controller of paper Fig. 2 (generator, PD inverse dynamics, RC loop)",

@@ -43,7 +43,7 @@ def plant_block(plant: Optional[Path], case: PaperCase, communication_period_s: 
     """The true arm: the case file's arm (``plant=None``), or the arm FMU at ``plant``."""
     if plant is None:
         return case.plant
-    from blockrc.fmi.importing import arm_plant_from_fmu
+    from blockrc.paper.arm_fmu import arm_plant_from_fmu
 
     q0, qd0 = initial_arm_state(case, case.hold_sequence(case.fir_control_points))
     return arm_plant_from_fmu(Path(plant), "arm", q0, qd0, communication_period_s=communication_period_s)

@@ -33,7 +33,7 @@ import numpy as np
 
 from blockrc import Diagram, DiagramBuilder
 from blockrc.blocks import FIR, Delay, DiscreteTransferFunction, Enable, Gain, InternalModel, SequenceSource, Sum
-from blockrc.robots import load_case
+from blockrc.paper.case import load_case
 from blockrc.splines import fir_coefficients, knot_values
 from blockrc.systems.repetitive_control import rc_timing
 

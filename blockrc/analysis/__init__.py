@@ -1,16 +1,15 @@
-"""Stability analysis: condition (13), the real loop's lifted map, linearisation.
+"""Stability analysis: condition (13), linearisation, loop transfer functions.
 
 * :mod:`.spline_plant` -- ``Z{H0 M^d}``, exact (knot values), and its check by simulation.
 * :mod:`.loop_function` -- ``L(z) = H(z) Kp z^m Z{H0 M^d}`` of Fig. 3.
 * :mod:`.trig_polynomial` -- certified extrema of cosine polynomials.
 * :mod:`.condition13` -- condition (13), its margin, the Kp range.
-* :mod:`.nominal_loop` -- the nominal loop of Fig. 3 from the library's blocks.
-* :mod:`.arm_span_map`, :mod:`.periodic_orbit`, :mod:`.lifted_map`,
-  :mod:`.convergence` -- the real arm loop of Fig. 2 linearised cycle to cycle.
 * :mod:`.linearize` -- any continuous, discrete or sampled-data diagram as a python-control ``StateSpace``
   (:mod:`.sampled_data`: the exact discrete equivalent; :mod:`.loop_opening`: loop transfer functions).
-* :mod:`.report`, :mod:`.report_cache` -- the HTML stability report, its cached paper analysis.
 * :mod:`.plots` -- Nyquist and decay figures.
+
+The analysis of the paper's arm loop (its nominal loop, lifted map, predicted
+convergence and the HTML stability report) is in :mod:`blockrc.paper.analysis`.
 
 ``docs/stability.md`` describes the methods.
 """

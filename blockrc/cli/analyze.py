@@ -9,10 +9,10 @@ is certified on the whole interval, and writes
 "method", ...}`` to ``FILE``.
 
 ``--lifted --gamma G --seed S`` also linearises the nonlinear arm loop of
-Fig. 2 along its converged orbit (:mod:`blockrc.analysis.lifted_map`),
+Fig. 2 along its converged orbit (:mod:`blockrc.paper.analysis.lifted_map`),
 simulates it and adds ``{"spectral_radius", "norm2", "predicted_rate",
 "simulated_rate", "a_priori_rate", ...}`` (rates over ``--cycles A B``,
-default 6 10; :mod:`blockrc.analysis.convergence` defines them).
+default 6 10; :mod:`blockrc.paper.analysis.convergence` defines them).
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def analyze(args: argparse.Namespace) -> dict[str, Any]:
         "kp_range": None if gains.empty else [gains.low, gains.high],
     }
     if args.lifted:
-        from ..analysis.convergence import compare_rates
+        from ..paper.analysis.convergence import compare_rates
         from ..paper import PaperCase
 
         first, last = args.cycles

@@ -62,7 +62,7 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     from ..paper.report import acceptance_checks, summary_table
     from ..paper.reproduce import reproduce
     from ..paper.runs import FAST_OPTIONS, PAPER_OPTIONS
-    from ..sweep import dask_runner
+    from ..paper.dask_runner import dask_runner
 
     if args.workers < 0:
         raise CommandLineError("--workers must be 0 or more", option="--workers", found=args.workers)
@@ -111,7 +111,7 @@ def _cluster(workers: int, scheduler: Optional[str]) -> Iterator[tuple[Any, Any]
         return
     from ..sweep.cluster import connect
 
-    with connect(workers, scheduler) as (client, info):
+    with connect(workers, scheduler, ("blockrc.paper.sweep_target",)) as (client, info):
         yield client, info
 
 

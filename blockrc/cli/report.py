@@ -1,6 +1,6 @@
 """``blockrc report [MODEL] -o report.html``: a self-contained HTML stability report.
 
-Computes the analysis of :mod:`blockrc.analysis.report` (condition (13) for
+Computes the analysis of :mod:`blockrc.paper.analysis.stability_report` (condition (13) for
 ``r = 1..8`` and the exact inverse, the Kp range, a gain outside it with the
 nominal loop simulated, Nyquist plots, the real loop's lifted map for
 ``gamma = 0.5``, seeds 0-4) and writes one HTML file with the figures embedded
@@ -49,7 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     """Run ``blockrc report``."""
-    from ..analysis.report import render_html, stability_report
+    from ..paper.analysis.stability_report import render_html, stability_report
     from .errors import CommandLineError
 
     diagram = None

@@ -13,10 +13,9 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from ..errors import ParameterError
-from ..sweep import (
-    ModelFileTarget, PaperTarget, ParameterGrid, ParameterSample, ResultStore, export_table, fig9_cells,
-    run_sweep,
-)
+from ..paper.sweep import fig9_cells
+from ..paper.sweep_target import PaperTarget
+from ..sweep import ModelFileTarget, ParameterGrid, ParameterSample, ResultStore, export_table, run_sweep
 from ..sweep.runner import DEFAULT_BATCH_SIZE
 from ..sweep.space import UniformRange, parse_axis
 from .errors import CommandInterrupted, CommandLineError, os_error_reason

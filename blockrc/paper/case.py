@@ -2,14 +2,38 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field, replace
+from importlib import resources
 from typing import Any, Optional
 
 import numpy as np
 
 from ..errors import ParameterError
-from ..robots import ArmParameters, load_case
+from ..robots import ArmParameters
 from ..splines import cyclic_control_points, fir_control_points, via_point_lag
+
+#: The case file, shipped as package data in ``blockrc/paper/data``.
+CASE_FILE = "paper-arm.json"
+
+
+def load_case() -> dict[str, Any]:
+    """Load the case file that pins every number of the paper's run.
+
+    Returns
+    -------
+    dict
+        A fresh copy of ``blockrc/paper/data/paper-arm.json`` (plant
+        parameters, controller gains, reference via-points, run settings);
+        the numbers of docs/paper.md, "The case".
+    """
+    text = resources.files("blockrc.paper").joinpath("data", CASE_FILE).read_text(encoding="utf-8")
+    case: dict[str, Any] = json.loads(text)
+    return case
+
+
+def _case_plant() -> ArmParameters:
+    return ArmParameters.from_case(load_case())
 
 
 @dataclass(frozen=True)
@@ -45,7 +69,7 @@ class PaperCase:
     cycles: int = 10
     rc_on_cycle: int = 5
     kp: float = 1.0
-    plant: ArmParameters = field(default_factory=ArmParameters.from_case)
+    plant: ArmParameters = field(default_factory=_case_plant)
     sweep_gamma: tuple[float, ...] = ()
     sweep_T: tuple[float, ...] = ()
     sweep_draws: int = 5

@@ -33,7 +33,7 @@ Runner = Callable[[Sequence[Cell]], Iterable[Row]]
 
 
 def fig9_cells(
-    case: PaperCase,
+    case: Optional[PaperCase] = None,
     gammas: Optional[Sequence[float]] = None,
     knot_spans: Optional[Sequence[float]] = None,
     draws: Optional[int] = None,
@@ -43,8 +43,9 @@ def fig9_cells(
 
     Parameters
     ----------
-    case : PaperCase
-        Gives the defaults: ``sweep_gamma``, ``sweep_T`` and ``sweep_draws``.
+    case : PaperCase, optional
+        Gives the defaults: ``sweep_gamma``, ``sweep_T`` and ``sweep_draws``
+        (default: the case file).
     gammas : sequence of float, optional
         Uncertainty levels (``0.1`` is +-10 %).
     knot_spans : sequence of float, optional
@@ -60,7 +61,13 @@ def fig9_cells(
         ``{"scheme", "gamma", "T", "seed"}``, ordered by ``T`` first (the knot span
         changes the diagram; the other keys only its numbers), then scheme, gamma
         and seed.
+
+    Examples
+    --------
+    >>> len(fig9_cells())
+    770
     """
+    case = case if case is not None else PaperCase.from_file()
     gammas = case.sweep_gamma if gammas is None else tuple(gammas)
     knot_spans = case.sweep_T if knot_spans is None else tuple(knot_spans)
     draws = case.sweep_draws if draws is None else draws
@@ -72,7 +79,7 @@ def fig9_cells(
             found=f"{len(gammas)} gammas, {len(knot_spans)} knot spans",
         )
     for scheme in schemes:
-        _check_scheme(scheme)
+        check_scheme(scheme)
     return [
         {"scheme": scheme, "gamma": float(gamma), "T": float(T), "seed": seed}
         for T in knot_spans
@@ -195,7 +202,8 @@ def aggregate_sweep(rows: Iterable[Row]) -> list[Row]:
     return [cells[k] for k in sorted(cells)]
 
 
-def _check_scheme(scheme: Any) -> str:
+def check_scheme(scheme: Any) -> str:
+    """``scheme`` if it is one of :data:`SCHEMES`, else a :class:`~blockrc.errors.ParameterError`."""
     if scheme not in SCHEMES:
         raise ParameterError("unknown scheme", parameter="scheme", expected="'pid' or 'rc'", found=repr(scheme))
     return scheme
@@ -212,4 +220,4 @@ def _checked_cell(cell: Cell) -> tuple[str, float, float, int]:
     integral = isinstance(seed, numbers.Integral) or (isinstance(seed, float) and seed.is_integer())
     if isinstance(seed, bool) or not integral:
         raise ParameterError("seed must be an integer", parameter="seed", found=repr(seed))
-    return _check_scheme(cell["scheme"]), float(cell["gamma"]), float(cell["T"]), int(seed)
+    return check_scheme(cell["scheme"]), float(cell["gamma"]), float(cell["T"]), int(seed)

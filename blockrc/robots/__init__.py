@@ -2,10 +2,13 @@
 
 Parameters (numeric or symbolic), the CasADi builders of eq. (14), the
 input-affine form used by :mod:`blockrc.symbolic`, and the inverse-dynamics
-laws (15)-(17). The case file ships as ``blockrc/robots/data/paper-arm.json``.
+laws (15)-(17). The defaults are the paper's Table 1 (:data:`TABLE1_PLANT`);
+the paper's case file is read by :func:`blockrc.paper.case.load_case`.
 """
 
-from .case import load_case
+from typing import Any
+
+from ..deprecation import moved_attribute
 from .inverse_dynamics import (
     PD_KP,
     PD_KV,
@@ -16,7 +19,7 @@ from .inverse_dynamics import (
     pd_law,
     pid_law,
 )
-from .parameters import PARAMETER_NAMES, ArmParameters, ArmSymbols, uncertainty_draw
+from .parameters import PARAMETER_NAMES, TABLE1_PLANT, ArmParameters, ArmSymbols, uncertainty_draw
 from .two_link_arm import (
     coriolis_matrix,
     forward_dynamics,
@@ -35,6 +38,7 @@ __all__ = [
     "PID_KI",
     "PID_KP",
     "PID_KV",
+    "TABLE1_PLANT",
     "ArmParameters",
     "ArmSymbols",
     "coriolis_matrix",
@@ -44,10 +48,16 @@ __all__ = [
     "input_affine_form",
     "inverse_dynamics_torque",
     "kinetic_energy",
-    "load_case",
     "mass_matrix",
     "pd_law",
     "pid_law",
     "potential_energy",
     "uncertainty_draw",
 ]
+
+#: Names that moved to the paper's package (kept one release, with a warning).
+_MOVED = {"load_case": "blockrc.paper.case:load_case"}
+
+
+def __getattr__(name: str) -> Any:
+    return moved_attribute(__name__, name, _MOVED)

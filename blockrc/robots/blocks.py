@@ -64,7 +64,7 @@ class TwoLinkArm(LeafBlock):
     name : str
         Block name.
     params : ArmParameters, optional
-        Physical parameters (default: the case file's Table 1); tunable per context
+        Physical parameters (default: the paper's Table 1, :meth:`ArmParameters.table1`); tunable per context
         as ``J, d, m, lc, l`` (pairs) and ``g0``.
     q0, qd0 : array_like
         Initial joint angles and velocities.
@@ -72,7 +72,7 @@ class TwoLinkArm(LeafBlock):
 
     def __init__(self, name: str, params: Optional[ArmParameters] = None, q0: Any = (0.0, 0.0), qd0: Any = (0.0, 0.0)) -> None:
         super().__init__(name)
-        params = params or ArmParameters.from_case()
+        params = params or ArmParameters.table1()
         x0 = np.concatenate([np.asarray(q0, float).reshape(-1), np.asarray(qd0, float).reshape(-1)])
         if x0.size != 4:
             raise ParameterError("q0 and qd0 need two entries each", block=name, found=x0.size)
@@ -129,7 +129,7 @@ class InverseDynamicsController(LeafBlock):
         super().__init__(name)
         if law not in ("pd", "pid"):
             raise ParameterError("unknown tracking law", block=name, parameter="law", expected="'pd' or 'pid'", found=repr(law))
-        model = (model or ArmParameters.from_case()).without_friction()
+        model = (model or ArmParameters.table1()).without_friction()
         _declare_arm_parameters(self, model)
         pid = law == "pid"
         self.declare_parameter("KP", kp if kp is not None else (PID_KP if pid else PD_KP))

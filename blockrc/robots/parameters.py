@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
+import warnings
 from dataclasses import dataclass
 from typing import Any, Optional, Union
 
@@ -18,9 +19,16 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
-from .case import load_case
 
 PARAMETER_NAMES = ("J1", "J2", "d1", "d2", "m1", "m2", "lc1", "lc2", "l1", "l2", "g0")
+
+#: The arm of the paper's Table 1 (link 1, link 2): the default of the arm blocks.
+#: The paper's case file (``blockrc/paper/data/paper-arm.json``) pins the same
+#: numbers; a test checks that they agree.
+TABLE1_PLANT: dict[str, Any] = {
+    "J": (0.0115, 0.0115), "d": (0.005, 0.005), "m": (0.54, 0.54), "lc": (0.085, 0.085), "l": (0.3, 0.3),
+    "g0": 9.81,
+}
 
 Pair = tuple[float, float]
 
@@ -109,20 +117,39 @@ class ArmParameters:
         object.__setattr__(self, "g0", g0)
 
     @classmethod
+    def table1(cls) -> "ArmParameters":
+        """The arm of the paper's Table 1 (:data:`TABLE1_PLANT`), friction included.
+
+        Returns
+        -------
+        ArmParameters
+            The default plant of :class:`~blockrc.robots.blocks.TwoLinkArm`.
+        """
+        return cls(**TABLE1_PLANT)
+
+    @classmethod
     def from_case(cls, case: Optional[dict[str, Any]] = None) -> "ArmParameters":
-        """The plant of the case file (Table 1 values).
+        """The plant of a loaded case file (its ``"plant"`` entry).
 
         Parameters
         ----------
-        case : dict, optional
-            A loaded case; default :func:`~blockrc.robots.case.load_case`.
+        case : dict
+            A loaded case, e.g. :func:`blockrc.paper.case.load_case()`. Omitting it
+            is deprecated: it gives :meth:`table1` (the same numbers as the
+            paper's case file) and warns.
 
         Returns
         -------
         ArmParameters
             The plant, friction included.
         """
-        plant = (load_case() if case is None else case)["plant"]
+        if case is None:
+            warnings.warn(
+                "ArmParameters.from_case() without a case is deprecated; use ArmParameters.table1() "
+                "or blockrc.paper.PaperCase.from_file().plant", DeprecationWarning, stacklevel=2,
+            )
+            return cls.table1()
+        plant = case["plant"]
         return cls(**{name: plant[name] for name in ("J", "d", "m", "lc", "l", "g0")})
 
     def with_uncertainty(self, gamma: float, seed: int) -> "ArmParameters":

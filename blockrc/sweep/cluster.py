@@ -11,7 +11,7 @@ import contextlib
 import logging
 import time
 from dataclasses import dataclass
-from typing import Any, Iterator, Optional
+from typing import Any, Iterator, Optional, Sequence
 
 from ..errors import BlockrcError, ParameterError
 
@@ -45,19 +45,24 @@ class ClusterInfo:
     local: bool
 
 
-def warm_up() -> int:
-    """Import what the runs need, on a worker (run once per worker at start-up)."""
+#: Modules every worker imports at start-up (:func:`warm_up`).
+WARM_UP_MODULES = ("blockrc.simulation", "blockrc.sweep.model_target")
+
+
+def warm_up(modules: Sequence[str] = WARM_UP_MODULES) -> int:
+    """Import what the runs need, on a worker (run once per worker at start-up); returns its process id."""
+    import importlib
     import os
 
-    import blockrc.simulation  # noqa: F401 - the import is the warm-up
-    import blockrc.sweep.model_target  # noqa: F401
-    import blockrc.sweep.paper_cells  # noqa: F401
-
+    for module in modules:
+        importlib.import_module(module)
     return os.getpid()
 
 
 @contextlib.contextmanager
-def connect(workers: Optional[int] = 2, scheduler: Optional[str] = None) -> Iterator[tuple[Any, ClusterInfo]]:
+def connect(
+    workers: Optional[int] = 2, scheduler: Optional[str] = None, warm_up_modules: Sequence[str] = (),
+) -> Iterator[tuple[Any, ClusterInfo]]:
     """A Dask client: on a new ``LocalCluster``, or on the scheduler at ``scheduler``.
 
     Parameters
@@ -67,6 +72,9 @@ def connect(workers: Optional[int] = 2, scheduler: Optional[str] = None) -> Iter
         with ``scheduler``.
     scheduler : str, optional
         Address of a running scheduler, e.g. ``"tcp://127.0.0.1:8786"``.
+    warm_up_modules : sequence of str, optional
+        Modules the workers import at start-up besides :data:`WARM_UP_MODULES`
+        (e.g. the module of the sweep target).
 
     Yields
     ------
@@ -109,7 +117,7 @@ def connect(workers: Optional[int] = 2, scheduler: Optional[str] = None) -> Iter
         except TimeoutError as exc:
             raise ClusterError("the Dask scheduler has no workers", found=client.scheduler.address,
                                hint="start one with `dask worker ADDRESS`") from exc
-        client.run(warm_up)
+        client.run(warm_up, tuple(dict.fromkeys([*WARM_UP_MODULES, *warm_up_modules])))
         n_workers = len(client.scheduler_info(n_workers=-1)["workers"])
         info = ClusterInfo(client.scheduler.address, n_workers, time.perf_counter() - start, cluster is not None)
         yield client, info

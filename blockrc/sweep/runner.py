@@ -149,7 +149,7 @@ def run_sweep(
     Parameters
     ----------
     target : SweepTarget
-        What each cell computes (:class:`~.paper_cells.PaperTarget`,
+        What each cell computes (:class:`blockrc.paper.PaperTarget`,
         :class:`~.model_target.ModelFileTarget`).
     cells : iterable of dict
         The cells (:class:`~.space.ParameterGrid`, :class:`~.space.ParameterSample`
@@ -239,7 +239,7 @@ def _run_locked(
             info = None
             _in_process(target, groups, tally, use_batch)
         else:
-            with connect(workers, scheduler) as (dask_client, info):
+            with connect(workers, scheduler, (type(target).__module__,)) as (dask_client, info):
                 _on_dask(dask_client, info, target, groups, tally, window, use_batch, worker_retries)
     return SweepSummary(n_cells, n_cells - n_pending, tally.computed, tally.failed, tally.groups, tally.wall_s,
                         info, str(db.path), tally.worker_s, repeated, tally.rerun, tally.worker_deaths)

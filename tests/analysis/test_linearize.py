@@ -65,7 +65,7 @@ def test_continuous_mass_spring_damper_has_the_known_transfer_function():
 
 
 def test_nonlinear_arm_at_the_hanging_equilibrium_matches_finite_differences():
-    params = ArmParameters.from_case()
+    params = ArmParameters.table1()
     b = DiagramBuilder("arm_only")
     arm = b.add(TwoLinkArm("arm", params, q0=(-np.pi / 2, 0.0)))
     b.export_input(arm.input("tau"), "tau")

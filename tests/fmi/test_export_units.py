@@ -7,7 +7,7 @@ import pytest
 from blockrc import DiagramBuilder, Gain, Integrator, Sum
 from blockrc.blocks import LagDifference, MovingAverage, ZeroOrderHold
 from blockrc.errors import ParameterError
-from blockrc.fmi.export.paper_models import rc_controller
+from blockrc.paper.controller import rc_controller
 from blockrc.fmi.export.units import base_exponents, derivative_unit, infer_signal_units, unit_name
 from blockrc.fmi.export.variables import build_variables
 from blockrc.framework.layout import Layout

@@ -17,7 +17,8 @@ import pytest
 
 from blockrc import simulate
 from blockrc.errors import FmuError
-from blockrc.fmi.importing import CoSimulationFmu, ModelExchangeFmu, arm_plant_from_fmu, live_instances
+from blockrc.fmi.importing import CoSimulationFmu, ModelExchangeFmu, live_instances
+from blockrc.paper.arm_fmu import arm_plant_from_fmu
 from blockrc.paper import PaperCase, rc_scheme
 from blockrc.paper.loops import initial_arm_state
 

@@ -9,7 +9,7 @@ from blockrc.paper import PaperCase
 from blockrc.paper.compare import AGREEMENT_RAD, compare_rows
 from blockrc.paper.reproduce import reproduce
 from blockrc.paper.runs import FAST_OPTIONS, PAPER_OPTIONS
-from blockrc.sweep import dask_runner
+from blockrc.paper.dask_runner import dask_runner
 
 
 def test_fast_and_reference_paths_agree_within_1e_6_on_cases_and_sweep_cells(tmp_path):

@@ -26,19 +26,19 @@ from blockrc.robots import (
     input_affine_form,
     inverse_dynamics_torque,
     kinetic_energy,
-    load_case,
     mass_matrix,
     pd_law,
     pid_law,
     potential_energy,
     uncertainty_draw,
 )
+from blockrc.paper.case import load_case
 from blockrc.splines import cyclic_control_points, periodic_bspline
 from blockrc.symbolic import linearizing_controller, relative_degree, tracking_coefficients
 
 #: The project's outside copy of the case, beside the clone (CI lays one there; a user's clone has none).
 SHARED_CASE = Path(__file__).resolve().parents[2].parent / "shared" / "cases" / "paper-arm.json"
-PLANT = ArmParameters.from_case()
+PLANT = ArmParameters.table1()
 ANGLE = st.floats(-2 * np.pi, 2 * np.pi, allow_nan=False)
 RATE = st.floats(-10.0, 10.0, allow_nan=False)
 
@@ -54,8 +54,19 @@ def test_packaged_case_has_the_table_1_values():
         "lc": [0.085, 0.085], "l": [0.3, 0.3], "g0": 9.81,
     }
     assert PLANT == ArmParameters(J=(0.0115,) * 2, d=(0.005,) * 2, m=(0.54,) * 2, lc=(0.085,) * 2, l=(0.3,) * 2, g0=9.81)
+    assert ArmParameters.from_case(case) == PLANT
     load_case()["plant"]["g0"] = 0.0
     assert load_case()["plant"]["g0"] == 9.81
+
+
+def test_the_old_case_readers_warn_and_still_give_the_case():
+    with pytest.warns(DeprecationWarning, match="table1"):
+        assert ArmParameters.from_case() == PLANT
+    import blockrc.robots
+
+    with pytest.warns(DeprecationWarning, match=r"blockrc\.robots\.load_case.*blockrc\.paper\.case\.load_case"):
+        old_loader = blockrc.robots.load_case
+    assert old_loader() == load_case()
 
 
 @pytest.mark.skipif(

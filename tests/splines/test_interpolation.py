@@ -5,7 +5,7 @@ import pytest
 from scipy.interpolate import BSpline, make_interp_spline
 
 from blockrc.errors import ParameterError
-from blockrc.robots import load_case
+from blockrc.paper.case import load_case
 from blockrc.splines import (
     cyclic_control_points,
     fir_coefficients,

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from blockrc.paper import PaperCase
-from blockrc.sweep import ModelFileTarget, PaperTarget
+from blockrc.paper import PaperTarget
+from blockrc.sweep import ModelFileTarget
 from blockrc.sweep import batch as sweep_batch
 from blockrc.sweep.batch import batch_function, simulate_contexts
 

@@ -4,8 +4,8 @@ import pytest
 
 from blockrc.errors import ParameterError
 from blockrc.paper import PaperCase
-from blockrc.sweep import PaperTarget, fig9_cells, run_paper_cell
-from blockrc.sweep.paper_cells import case_with_span
+from blockrc.paper.sweep import fig9_cells, run_cell
+from blockrc.paper.sweep_target import PaperTarget
 from blockrc.sweep.target import diagram_builds
 
 
@@ -37,7 +37,7 @@ def test_cells_match_run_case_exactly_and_share_one_diagram(short_case):
     assert diagram_builds() == before + 1
     for cell, outcome in zip(cells, outcomes):
         assert outcome.ok, outcome.error
-        reference = run_paper_cell(cell, short_case)  # builds its own diagram with the drawn model
+        reference = run_cell(cell, short_case)  # builds its own diagram with the drawn model
         assert outcome.metrics["max_error"] == reference["max_error"]
         assert outcome.metrics["via_error"] == reference["via_error"]
         assert outcome.metrics["via_error_per_cycle"] == reference["via_error_per_cycle"]
@@ -48,10 +48,10 @@ def test_cells_match_run_case_exactly_and_share_one_diagram(short_case):
 
 
 def test_knot_span_changes_the_period():
-    case = case_with_span(PaperCase.from_file(), 0.2)
+    case = PaperCase.from_file().with_knot_span(0.2)
     assert case.knot_span_s == 0.2 and case.period_s == pytest.approx(9 * 0.2)
     with pytest.raises(ParameterError):
-        case_with_span(case, 0.0)
+        case.with_knot_span(0.0)
 
 
 def test_bad_cells_are_rejected():

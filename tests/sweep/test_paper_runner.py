@@ -4,7 +4,8 @@ import pytest
 
 from blockrc.paper import PaperCase
 from blockrc.paper.sweep import aggregate_sweep, fig9_cells, run_cells, sequential_runner
-from blockrc.sweep import ResultStore, SweepError, dask_runner
+from blockrc.paper.dask_runner import dask_runner
+from blockrc.sweep import ResultStore, SweepError
 
 
 @pytest.fixture(scope="module")

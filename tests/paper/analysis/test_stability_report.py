@@ -16,8 +16,8 @@ from blockrc.cli.main import main
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 DRIVER = shutil.which("chromedriver")
-MODELS = Path(__file__).resolve().parents[2] / "models"
-DISCRETE_PI = Path(__file__).parent / "data" / "discrete_pi.py"
+MODELS = Path(__file__).resolve().parents[3] / "models"
+DISCRETE_PI = Path(__file__).resolve().parents[2] / "analysis" / "data" / "discrete_pi.py"
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +51,7 @@ def test_report_of_the_fig4_loop_and_of_a_discrete_loop(tmp_path, capsys):
 
 
 def test_paper_analysis_is_cached_not_recomputed(monkeypatch):
-    import blockrc.analysis.report as report_module
+    import blockrc.paper.analysis.stability_report as report_module
 
     first = report_module.stability_report(seeds=[0], progress=False)
     assert first.cache_file is not None and first.cache_file.is_file()

@@ -15,12 +15,12 @@ from typing import Optional
 
 import numpy as np
 
-from ..framework.diagram import Diagram
-from ..paper import PaperCase
-from ..simulation import SimulationOptions, simulate
-from ..splines import fir_control_points
-from ..systems import bspline_generator
-from ..systems.repetitive_control import repetitive_control
+from ...framework.diagram import Diagram
+from ..case import PaperCase
+from ...simulation import SimulationOptions, simulate
+from ...splines import fir_control_points
+from ...systems import bspline_generator
+from ...systems.repetitive_control import repetitive_control
 
 
 def nominal_loop(case: PaperCase, kp: float, r: Optional[int] = None, name: str = "nominal_rc") -> Diagram:
@@ -65,9 +65,9 @@ def discrete_nominal_loop(case: PaperCase, kp: float, r: Optional[int] = None, n
     same instants, so the whole loop is discrete and
     :func:`~blockrc.analysis.linearize.linearize` applies to it.
     """
-    from ..blocks import DiscreteTransferFunction
-    from ..framework.diagram import DiagramBuilder
-    from . import spline_plant
+    from ...blocks import DiscreteTransferFunction
+    from ...framework.diagram import DiagramBuilder
+    from ...analysis import spline_plant
 
     r = case.fir_r if r is None else r
     b = DiagramBuilder("plant")
@@ -84,7 +84,7 @@ def discrete_nominal_cycle_rate(case: PaperCase, kp: float, r: Optional[int] = N
     the counters of the via-point sources (whose outputs do not depend smoothly
     on them) are left out -- they form a separate block of ``A``.
     """
-    from .linearize import linearize
+    from ...analysis.linearize import linearize
 
     sys = linearize(discrete_nominal_loop(case, kp, r))
     keep = [i for i, label in enumerate(sys.state_labels) if "/via_points" not in label]

@@ -24,14 +24,14 @@ from typing import Any, Optional, Sequence
 import numpy as np
 from tqdm import tqdm
 
-from ..errors import BlockrcError, ParameterError
-from ..framework.diagram import Diagram
-from ..paper import PaperCase
-from ..paper.runs import run_case
-from . import plots
-from .condition13 import Condition13, KpRange, check_condition_13, kp_range
+from ...errors import BlockrcError, ParameterError
+from ...framework.diagram import Diagram
+from ..case import PaperCase
+from ..runs import run_case
+from ...analysis import plots
+from ...analysis.condition13 import Condition13, KpRange, check_condition_13, kp_range
 from .convergence import RateComparison, compare_rates
-from .loop_function import LoopFunction
+from ...analysis.loop_function import LoopFunction
 from .nominal_loop import nominal_via_errors
 from .report_cache import cache_key, cached
 
@@ -182,8 +182,8 @@ def _model_section(
 ) -> dict[str, Any]:
     import control
 
-    from .linearize import linearize
-    from .loop_opening import LOOP_INPUT, LOOP_RETURN, open_loop_at
+    from ...analysis.linearize import linearize
+    from ...analysis.loop_opening import LOOP_INPUT, LOOP_RETURN, open_loop_at
 
     if open_at and input_at:
         raise ParameterError("give either a loop opening or an input point, not both", block=model.name,

@@ -1,4 +1,4 @@
-"""A Dask runner for ``blockrc paper``: ``runner(cells) -> rows`` on top of :func:`~.runner.run_sweep`.
+"""A Dask runner for ``blockrc paper``: ``runner(cells) -> rows`` on top of :func:`~blockrc.sweep.runner.run_sweep`.
 
 :func:`blockrc.paper.sweep.run_cells` and :func:`blockrc.paper.reproduce`
 take a *runner*, a callable mapping a list of paper cells
@@ -16,12 +16,12 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable, Iterable, Optional, Sequence, Union
 
-from ..paper import PaperCase
 from ..simulation import SimulationOptions
-from .cells import cell_key, make_cell
-from .paper_cells import PaperTarget
-from .runner import DEFAULT_BATCH_SIZE, SweepError, SweepSummary, run_sweep
-from .store import ResultStore
+from ..sweep.cells import cell_key, make_cell
+from ..sweep.runner import DEFAULT_BATCH_SIZE, SweepError, SweepSummary, run_sweep
+from ..sweep.store import ResultStore
+from .case import PaperCase
+from .sweep_target import PaperTarget
 
 Rows = list[dict[str, Any]]
 
@@ -50,9 +50,9 @@ def dask_runner(
     options : SimulationOptions, optional
         Default: those of :func:`blockrc.paper.runs.run_case`.
     workers, scheduler, client, batch_size, progress
-        As for :func:`~.runner.run_sweep`.
+        As for :func:`~blockrc.sweep.runner.run_sweep`.
     on_summary : callable, optional
-        Called with the :class:`~.runner.SweepSummary` of each call.
+        Called with the :class:`~blockrc.sweep.runner.SweepSummary` of each call.
 
     Raises
     ------

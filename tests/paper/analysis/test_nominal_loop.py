@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from blockrc.analysis import LoopFunction, check_condition_13, kp_range
-from blockrc.analysis.nominal_loop import nominal_via_errors
+from blockrc.paper.analysis.nominal_loop import nominal_via_errors
 from blockrc.paper.runs import run_case
 
 
@@ -31,14 +31,14 @@ def test_nominal_arm_loop_diverges_with_a_gain_outside_the_range(case):
 
 
 def test_linearised_discrete_fig3_loop_is_unstable_exactly_outside_the_range(case):
-    from blockrc.analysis.nominal_loop import discrete_nominal_cycle_rate
+    from blockrc.paper.analysis.nominal_loop import discrete_nominal_cycle_rate
 
     assert discrete_nominal_cycle_rate(case, 2.5) > 1.3
     assert discrete_nominal_cycle_rate(case, 1.0) < 0.05
 
 
 def test_condition_13_is_sufficient_for_the_discrete_fig3_loop(case):
-    from blockrc.analysis.nominal_loop import discrete_nominal_cycle_rate
+    from blockrc.paper.analysis.nominal_loop import discrete_nominal_cycle_rate
 
     high = kp_range(LoopFunction.truncated(case.degree, case.fir_r, 1.0, case.knot_span_s)).high
     for kp in (0.2, high * (1 - 1e-4)):

@@ -6,13 +6,13 @@ from typing import Any, Mapping, Optional, Union
 
 import numpy as np
 
-from ...framework.sample_time import TimeLike
-from .archive import open_fmu
-from .co_simulation import CoSimulationFmu
-from .errors import FmuError
-from .factory import fmu_block
-from .model_exchange import ModelExchangeFmu
-from .variables import PortMap, group_variables, variable_width
+from ..framework.sample_time import TimeLike
+from ..fmi.importing.archive import open_fmu
+from ..fmi.importing.co_simulation import CoSimulationFmu
+from ..fmi.importing.errors import FmuError
+from ..fmi.importing.factory import fmu_block
+from ..fmi.importing.model_exchange import ModelExchangeFmu
+from ..fmi.importing.variables import PortMap, group_variables, variable_width
 
 #: Default communication step of a Co-Simulation arm [s].
 ARM_COMMUNICATION_PERIOD_S = 0.001

@@ -34,9 +34,9 @@ from typing import Any, Optional
 
 import numpy as np
 
-from ..paper import PaperCase
-from ..paper.runs import run_case
-from ..simulation import SimulationOptions, SimulationResult
+from ..case import PaperCase
+from ..runs import run_case
+from ...simulation import SimulationOptions, SimulationResult
 from .arm_span_map import ArmSpanMap
 from .lifted_map import LiftedMap, lifted_map
 from .periodic_orbit import OrbitProblem
@@ -190,7 +190,7 @@ def compare_rates(
     -------
     RateComparison
     """
-    from ..errors import ParameterError
+    from ...errors import ParameterError
 
     if not case.rc_on_cycle < first < last:
         raise ParameterError(

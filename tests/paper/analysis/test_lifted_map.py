@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from blockrc.analysis.convergence import compare_rates, geometric_rate
-from blockrc.analysis.lifted_map import lifted_map
+from blockrc.paper.analysis.convergence import compare_rates, geometric_rate
+from blockrc.paper.analysis.lifted_map import lifted_map
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +45,7 @@ def test_nominal_model_converges_much_faster_than_the_uncertain_one(case, compar
 def test_frictionless_nominal_arm_has_the_rate_of_the_discrete_fig3_loop(case):
     """Two independent routes: CasADi sensitivities of the nonlinear arm loop, and the
     generic linearisation of the library's discrete Fig. 3 loop (P(z) = Z{H0 M^d})."""
-    from blockrc.analysis.nominal_loop import discrete_nominal_cycle_rate
+    from blockrc.paper.analysis.nominal_loop import discrete_nominal_cycle_rate
 
     arm = case.plant.without_friction()
     lifted = lifted_map(case, arm, plant=arm)

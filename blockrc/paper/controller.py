@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...framework.diagram import Diagram, DiagramBuilder
-from ...paper.case import PaperCase
-from ...robots.blocks import InverseDynamicsController
-from ...systems import bspline_generator
-from ...systems.repetitive_control import add_learning_loop
+from ..framework.diagram import Diagram, DiagramBuilder
+from .case import PaperCase
+from ..robots.blocks import InverseDynamicsController
+from ..systems import bspline_generator
+from ..systems.repetitive_control import add_learning_loop
 
 
 def rc_controller(

@@ -20,7 +20,7 @@ from typing import Any, Callable, Optional, Sequence, TypeVar
 
 import numpy as np
 
-from ..simulation.codegen import cache_dir
+from ...simulation.codegen import cache_dir
 
 T = TypeVar("T")
 

@@ -34,8 +34,8 @@ from typing import Any, Optional
 import casadi as ca
 import numpy as np
 
-from ..robots import ArmParameters, forward_dynamics, inverse_dynamics_torque, pd_law
-from ..robots.inverse_dynamics import PD_KP, PD_KV
+from ...robots import ArmParameters, forward_dynamics, inverse_dynamics_torque, pd_law
+from ...robots.inverse_dynamics import PD_KP, PD_KV
 
 #: CVODES tolerances of the span integrator.
 SPAN_RTOL = 1e-11

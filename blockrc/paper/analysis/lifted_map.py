@@ -46,10 +46,10 @@ from typing import Optional
 
 import numpy as np
 
-from ..paper import PaperCase
-from ..robots import ArmParameters
-from ..splines import fir_coefficients
-from ..systems.repetitive_control import rc_timing
+from ..case import PaperCase
+from ...robots import ArmParameters
+from ...splines import fir_coefficients
+from ...systems.repetitive_control import rc_timing
 from .arm_span_map import ArmSpanMap
 from .periodic_orbit import OrbitProblem, PeriodicOrbit
 

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..errors import SolverError
+from ...errors import SolverError
 from .arm_span_map import ArmSpanMap
 
 
