@@ -74,6 +74,14 @@ class ParameterError(BlockrcError, ValueError):
     """A block parameter has the wrong shape, type or value."""
 
 
+class ModelFileError(BlockrcError, ValueError):
+    """A model file is missing, fails to load, or its ``build()`` is unusable."""
+
+
+class ModelOptionError(BlockrcError, ValueError):
+    """An option for a model file's ``build()`` is unknown, given twice or has a bad value."""
+
+
 class BlockDefinitionError(BlockrcError, TypeError):
     """A block declares or computes something inconsistent with its declarations."""
 

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ..drawing import FORMATS, render
-from .model_file import load_model, parse_model_options
+from ..model_file import load_model, parse_model_options
 
 HELP = "draw a model file's diagram (SVG, PNG, PDF or DOT, by the output suffix)"
 MODEL_OPTIONS = True

@@ -10,11 +10,9 @@ from __future__ import annotations
 import os
 from typing import Optional
 
-from ..errors import BlockrcError
+from ..errors import BlockrcError, ModelFileError
 
-
-class ModelFileError(BlockrcError, ValueError):
-    """A model file is missing, fails to load, or its ``build()`` is unusable."""
+__all__ = ["CommandInterrupted", "CommandLineError", "ModelFileError", "os_error_reason", "os_error_text"]
 
 
 class CommandLineError(BlockrcError, ValueError):

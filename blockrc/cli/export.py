@@ -18,7 +18,7 @@ from typing import Any, Sequence
 
 from ..fmi.export import SolverSettings, export_fmu
 from ..framework.diagram import Diagram
-from .model_file import load_model, parse_model_options
+from ..model_file import load_model, parse_model_options
 
 HELP = "export a model file as an FMU (FMI 2/3, ME, CS or both), checked against blockrc"
 MODEL_OPTIONS = True

@@ -6,7 +6,7 @@ Each command is a module ``blockrc.cli.<name>`` that defines
     One line for ``blockrc --help``.
 ``MODEL_OPTIONS`` : bool
     Whether unrecognised ``--name value`` arguments are passed on to the
-    command as model options (see :mod:`blockrc.cli.model_file`).
+    command as model options (see :mod:`blockrc.model_file`).
 ``add_arguments(parser)``
     Declares the command's arguments on its ``argparse`` sub-parser.
 ``run(args, model_options) -> int``

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 from typing import Any, Sequence
 
-from .model_file import load_model, parse_model_options
+from ..model_file import load_model, parse_model_options
 
 HELP = "write a self-contained HTML stability report (condition (13), Kp range, Nyquist, lifted map)"
 MODEL_OPTIONS = True

@@ -38,7 +38,7 @@ from ..framework.flat import FlatSystem
 from ..simulation import SimulationOptions, SimulationResult, Simulator
 from ..simulation.recording import default_record
 from .errors import CommandInterrupted, CommandLineError, os_error_reason, os_error_text
-from .model_file import ModelFile, load_model, parse_model_options
+from ..model_file import ModelFile, load_model, parse_model_options
 from .timing import format_steps, process_elapsed_s
 
 HELP = "simulate a model file; print a summary, write results.csv and plot.png"

@@ -19,7 +19,7 @@ from ..sweep import ModelFileTarget, ParameterGrid, ParameterSample, ResultStore
 from ..sweep.runner import DEFAULT_BATCH_SIZE
 from ..sweep.space import UniformRange, parse_axis
 from .errors import CommandInterrupted, CommandLineError, os_error_reason
-from .model_file import load_model, parse_model_options
+from ..model_file import load_model, parse_model_options
 
 HELP = "run a parameter sweep (the paper's Fig. 9, or a model file) on Dask, resumable"
 MODEL_OPTIONS = True

@@ -22,7 +22,7 @@ from typing import Any, Hashable, Optional, Sequence, Union
 
 import numpy as np
 
-from ..cli.model_file import ModelFile, load_model, parse_model_options
+from ..model_file import ModelFile, load_model, parse_model_options
 from ..errors import ParameterError
 from ..framework.context import Context
 from ..simulation import SimulationOptions, SimulationResult

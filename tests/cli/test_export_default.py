@@ -6,7 +6,7 @@ from fmpy import read_model_description
 
 from blockrc.cli.export import default_fmi_type
 from blockrc.cli.main import main
-from blockrc.cli.model_file import load_model
+from blockrc.model_file import load_model
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
 

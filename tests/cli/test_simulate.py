@@ -140,7 +140,7 @@ def test_a_large_csv_is_announced_with_its_size(tmp_path, demo_run, capsys, monk
 
 def test_the_csv_size_estimate_is_close(demo_run):
     from blockrc.cli.simulate import _csv_columns, estimated_csv_bytes
-    from blockrc.cli.model_file import load_model
+    from blockrc.model_file import load_model
     from blockrc import simulate
 
     _, plain = demo_run

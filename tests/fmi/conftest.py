@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from blockrc.cli.main import main
-from blockrc.cli.model_file import load_model
+from blockrc.model_file import load_model
 from blockrc.fmi.export import export_fmu
 
 FMU_RECIPES = Path(__file__).resolve().parents[2] / "fmus"

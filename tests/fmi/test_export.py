@@ -15,7 +15,7 @@ from fmpy.validation import validate_fmu
 
 from blockrc.blocks import TransportDelay
 from blockrc.cli.main import main
-from blockrc.cli.model_file import load_model
+from blockrc.model_file import load_model
 from blockrc.errors import FmuError, ParameterError
 from blockrc.fmi.export import export_fmu
 from blockrc.fmi.export.validation import ValidationSpec, validate_export

@@ -17,7 +17,7 @@ import pytest
 from fmpy import instantiate_fmu, read_model_description
 
 from blockrc import DiagramBuilder, Gain, Sum, TransferFunction, ZeroOrderHold, simulate
-from blockrc.cli.model_file import load_model
+from blockrc.model_file import load_model
 from blockrc.fmi.export import ValidationSpec, export_fmu
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -21,7 +21,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from blockrc.cli.main import main
-from blockrc.cli.model_file import load_model
+from blockrc.model_file import load_model
 from blockrc.errors import FmuError
 from blockrc.fmi.export import export_fmu
 from blockrc.fmi.export.build import PLATFORM_FOLDER, fmi_headers_folder

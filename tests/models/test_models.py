@@ -7,7 +7,7 @@ import pytest
 
 from blockrc import simulate
 from blockrc.cli.main import main
-from blockrc.cli.model_file import load_model
+from blockrc.model_file import load_model
 from blockrc.drawing import to_graphviz
 from blockrc.errors import BlockrcError
 from blockrc.paper import PaperCase
