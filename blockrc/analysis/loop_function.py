@@ -33,7 +33,7 @@ from typing import Optional
 import control
 import numpy as np
 
-from ..blocks._checks import check_int, check_real
+from ..framework.checks import check_int, check_real
 from ..errors import ParameterError
 from ..splines import cyclic_control_points, fir_coefficients, knot_values, via_point_lag
 from . import spline_plant

@@ -39,7 +39,7 @@ import control
 import numpy as np
 
 from ..blocks import MovingAverage, SequenceSource, ZeroOrderHold
-from ..blocks._checks import check_int, check_real
+from ..framework.checks import check_int, check_real
 from ..framework.diagram import Diagram, DiagramBuilder
 from ..simulation import SimulationOptions, simulate
 from ..splines import knot_values

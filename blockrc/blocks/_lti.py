@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..framework.sample_time import TimeLike, to_fraction
-from ._checks import check_matrix_shape, real_array
+from ..framework.checks import check_matrix_shape, real_array
 
 Matrices = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 

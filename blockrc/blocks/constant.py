@@ -6,7 +6,7 @@ from typing import Any, Optional
 
 from ..framework.block import LeafBlock
 from ..framework.sample_time import Constant as ConstantTime
-from ._checks import real_vector
+from ..framework.checks import real_vector
 
 
 class Constant(LeafBlock):

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
-from ._checks import check_int, check_real
+from ..framework.checks import check_int, check_real
 from .sign import declare_sign_mode, sign_of_mode
 
 

@@ -9,7 +9,7 @@ import casadi as ca
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
-from ._checks import check_real
+from ..framework.checks import check_real
 
 
 class DeadZone(LeafBlock):

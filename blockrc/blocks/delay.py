@@ -7,7 +7,7 @@ from typing import Any, Optional
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
 from ..framework.sample_time import TimeLike
-from ._checks import check_int, check_state_size, signal_width
+from ..framework.checks import check_int, check_state_size, signal_width
 from ._lti import shift_in
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any, Sequence, Union
 
 from ..framework.block import LeafBlock
-from ._checks import port_widths
+from ..framework.checks import port_widths
 
 
 class Demux(LeafBlock):

@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.sample_time import TimeLike
-from ._checks import check_int, check_state_size, real_vector
+from ..framework.checks import check_int, check_state_size, real_vector
 from ._lti import discrete_period, divide_by_leading, is_control_system, polynomial, siso_coefficients
 
 

@@ -9,7 +9,7 @@ import casadi as ca
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
 from ..framework.sample_time import TimeLike
-from ._checks import check_real
+from ..framework.checks import check_real
 
 
 class Enable(LeafBlock):

@@ -10,7 +10,7 @@ from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
 from ..framework.sample_time import TimeLike
 from ..errors import ParameterError
-from ._checks import check_int, check_state_size, real_array, real_vector
+from ..framework.checks import check_int, check_state_size, real_array, real_vector
 from ._lti import shift_in
 
 

@@ -9,7 +9,7 @@ import casadi as ca
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
-from ._checks import check_optional_width, real_array
+from ..framework.checks import check_optional_width, real_array
 
 
 class Gain(LeafBlock):

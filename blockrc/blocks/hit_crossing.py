@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..framework.block import LeafBlock
-from ._checks import check_real
+from ..framework.checks import check_real
 
 
 class HitCrossing(LeafBlock):

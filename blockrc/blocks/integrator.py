@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.events import Direction
-from ._checks import real_vector
+from ..framework.checks import real_vector
 
 
 class Integrator(LeafBlock):

@@ -7,7 +7,7 @@ import numpy as np
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
 from ..framework.sample_time import TimeLike
-from ._checks import check_flag, check_int, check_state_size
+from ..framework.checks import check_flag, check_int, check_state_size
 from ._lti import shift_in
 
 

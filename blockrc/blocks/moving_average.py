@@ -10,7 +10,7 @@ from scipy.integrate import quad_vec
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.ports import PerSecond, SameAs
-from ._checks import check_flag, check_history, check_int, check_real
+from ..framework.checks import check_flag, check_history, check_int, check_real
 
 
 class MovingAverage(LeafBlock):

@@ -7,7 +7,7 @@ from typing import Sequence, Union
 import casadi as ca
 
 from ..framework.block import LeafBlock
-from ._checks import port_widths
+from ..framework.checks import port_widths
 
 
 class Mux(LeafBlock):

@@ -6,7 +6,7 @@ from typing import Any, Optional, Sequence, Union
 
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
-from ._checks import check_optional_width, check_same_widths, check_signs
+from ..framework.checks import check_optional_width, check_same_widths, check_signs
 
 
 class Product(LeafBlock):

@@ -8,7 +8,7 @@ import casadi as ca
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
-from ._checks import check_real
+from ..framework.checks import check_real
 
 
 class PulseTrain(LeafBlock):

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import BlockDefinitionError, ParameterError
 from ..framework.block import LeafBlock, check_name
 from ..framework.sample_time import Continuous, TimeLike
-from ._checks import check_int, check_port_count, real_array
+from ..framework.checks import check_int, check_port_count, real_array
 
 PortSpec = Union[int, Sequence[int], Mapping[str, int]]
 

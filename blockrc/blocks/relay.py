@@ -6,7 +6,7 @@ import casadi as ca
 
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
-from ._checks import check_flag, check_real
+from ..framework.checks import check_flag, check_real
 
 
 class Relay(LeafBlock):

@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
-from ._checks import broadcast_vectors, check_flag, check_optional_width, real_vector
+from ..framework.checks import broadcast_vectors, check_flag, check_optional_width, real_vector
 
 
 class Saturation(LeafBlock):

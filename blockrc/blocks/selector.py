@@ -9,7 +9,7 @@ import casadi as ca
 
 from ..errors import ParameterError, ShapeMismatchError
 from ..framework.block import LeafBlock
-from ._checks import check_optional_width
+from ..framework.checks import check_optional_width
 
 
 class Selector(LeafBlock):

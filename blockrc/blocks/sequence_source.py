@@ -10,7 +10,7 @@ import casadi as ca
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.sample_time import TimeLike
-from ._checks import check_flag, check_int, real_array
+from ..framework.checks import check_flag, check_int, real_array
 
 
 class SequenceSource(LeafBlock):

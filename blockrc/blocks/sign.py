@@ -5,7 +5,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..framework.block import LeafBlock
-from ._checks import check_int
+from ..framework.checks import check_int
 
 
 def declare_sign_mode(block: LeafBlock, width: int, witness: str) -> None:

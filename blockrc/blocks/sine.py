@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..framework.block import LeafBlock
 from ..framework.sample_time import Continuous
-from ._checks import broadcast_vectors, real_vector
+from ..framework.checks import broadcast_vectors, real_vector
 
 
 class Sine(LeafBlock):

@@ -9,7 +9,7 @@ import casadi as ca
 from ..errors import ParameterError, SampleTimeError
 from ..framework.block import LeafBlock
 from ..framework.sample_time import Constant, TimeLike, to_fraction
-from ._checks import broadcast_vectors, real_vector
+from ..framework.checks import broadcast_vectors, real_vector
 
 class Step(LeafBlock):
     """Step source: ``initial`` before ``step_time_s``, ``final`` from it on.

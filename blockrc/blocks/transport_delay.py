@@ -7,7 +7,7 @@ from typing import Any, Callable, Optional, Sequence
 from ..framework.block import LeafBlock
 from ..framework.ports import SameAs
 from ..framework.sample_time import Continuous
-from ._checks import check_history, check_optional_width, check_real
+from ..framework.checks import check_history, check_optional_width, check_real
 
 
 class TransportDelay(LeafBlock):

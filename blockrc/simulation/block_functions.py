@@ -8,7 +8,6 @@ the Python callback is called with numpy arrays.
 
 from __future__ import annotations
 
-import re
 from typing import Any, Callable, Optional
 
 import casadi as ca
@@ -18,12 +17,12 @@ from ..errors import BlockDefinitionError, BlockrcError, NonFiniteValueError, Sy
 from ..framework.block import BlockState
 from ..framework.flat import Leaf
 from ..framework.layout import Layout
+from ..framework.names import identifier
 
 
 def function_name(path: str, tag: str) -> str:
     """A valid CasADi function name for a block path and a callback tag."""
-    raw = re.sub(r"[^A-Za-z0-9]+", "_", f"{path}_{tag}").strip("_")
-    return raw if raw[:1].isalpha() else f"b_{raw}"
+    return identifier(f"{path}_{tag}", prefix="b_", squeeze=True)
 
 
 def as_column(value: Any, width: int, leaf: Leaf, what: str) -> Any:

@@ -32,6 +32,7 @@ from typing import Sequence
 import casadi as ca
 
 from ..errors import SimulationError
+from ..framework.names import identifier
 from . import cache
 from .cache import cache_dir
 
@@ -167,5 +168,4 @@ def compile_source(source: str, name: str, flags: Sequence[str] = CFLAGS, link: 
 
 
 def _stem(stem: str) -> str:
-    clean = "".join(c if c.isalnum() or c == "_" else "_" for c in stem)
-    return clean if clean.startswith(cache.PREFIX) else cache.PREFIX + clean
+    return identifier(stem if stem.startswith(cache.PREFIX) else cache.PREFIX + stem)

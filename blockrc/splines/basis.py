@@ -22,7 +22,7 @@ from typing import Union
 import numpy as np
 
 from ..errors import ParameterError
-from ._checks import check_int
+from ..framework.checks import check_int
 
 RationalLike = Union[int, Fraction]
 
@@ -43,7 +43,7 @@ def basis_value(t: RationalLike, degree: int) -> Fraction:
     Fraction
         ``B^d(t)``, exact.
     """
-    degree = check_int(degree, "degree", 0)
+    degree = check_int(degree, None, "degree", 0)
     if isinstance(t, bool) or not isinstance(t, (int, Fraction)):
         raise ParameterError(
             "t must be rational for an exact value",
@@ -77,7 +77,7 @@ def knot_values_exact(degree: int) -> tuple[Fraction, ...]:
     tuple of Fraction
         ``(B^d(1), ..., B^d(d))``, e.g. ``(1/6, 2/3, 1/6)`` for ``d = 3``.
     """
-    degree = check_int(degree, "degree", 1)
+    degree = check_int(degree, None, "degree", 1)
     return tuple(basis_value(j, degree) for j in range(1, degree + 1))
 
 
@@ -125,7 +125,7 @@ def via_point_lag(degree: int) -> Fraction:
         the hold switches, so a discrete loop with period ``T`` sampling the
         via-points is offset by ``T / 2`` from the hold's switching instants.
     """
-    degree = check_int(degree, "degree", 0)
+    degree = check_int(degree, None, "degree", 0)
     return Fraction(degree + 1, 2)
 
 
@@ -149,7 +149,7 @@ def via_point_weights_exact(degree: int) -> tuple[Fraction, ...]:
         half-knots ``1/2, 3/2, ..., d + 1/2`` (``c = d / 2``), e.g.
         ``(1/8, 3/4, 1/8)`` for ``d = 2``.
     """
-    degree = check_int(degree, "degree", 1)
+    degree = check_int(degree, None, "degree", 1)
     lag = via_point_lag(degree)
     half_width = degree // 2
     return tuple(basis_value(lag + i, degree) for i in range(-half_width, half_width + 1))

@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from ._checks import check_int, check_points
+from ..framework.checks import check_int, check_points
 from .basis import via_point_weights_exact
 
 
@@ -87,8 +87,8 @@ def fir_coefficients(degree: int, r: int) -> np.ndarray:
     >>> fir_coefficients(1, 2)
     array([0., 0., 1., 0., 0.])
     """
-    degree = check_int(degree, "degree", 1)
-    r = check_int(r, "r", 0)
+    degree = check_int(degree, None, "degree", 1)
+    r = check_int(r, None, "r", 0)
     weights = via_point_weights_exact(degree)
     half_width = len(weights) // 2
     if half_width == 0:
@@ -123,7 +123,7 @@ def fir_control_points(via_points: np.ndarray, degree: int, r: int) -> np.ndarra
         Control points, same shape as ``via_points``; ``p_k`` is aligned with
         ``q_k`` as in :func:`~blockrc.splines.interpolation.cyclic_control_points`.
     """
-    points = check_points(via_points, "via_points")
+    points = check_points(via_points, None, "via_points")
     coefficients = fir_coefficients(degree, r)
     result = np.zeros_like(points)
     for i, h in zip(range(-r, r + 1), coefficients):

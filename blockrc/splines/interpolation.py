@@ -30,7 +30,7 @@ from scipy.interpolate import BSpline
 from scipy.linalg import LinAlgError, solve_circulant
 
 from ..errors import ParameterError
-from ._checks import check_int, check_points, check_positive
+from ..framework.checks import check_int, check_points, check_real
 from .basis import via_point_lag, via_point_weights
 
 LagLike = Union[int, float, Fraction]
@@ -52,7 +52,7 @@ def circulant_column(degree: int, n_points: int) -> np.ndarray:
         Shape ``(N,)``: ``q = C p`` with ``C[k, j] = column[(k - j) mod N]``;
         the weights ``w_i`` wrap around (and add up) when ``N < 2 c + 1``.
     """
-    n_points = check_int(n_points, "n_points", 1)
+    n_points = check_int(n_points, None, "n_points", 1)
     weights = via_point_weights(degree)
     half_width = len(weights) // 2
     column = np.zeros(n_points)
@@ -81,8 +81,8 @@ def cyclic_control_points(via_points: np.ndarray, degree: int) -> np.ndarray:
         Control points, same shape; ``p_k`` is aligned with ``q*_k`` (its
         basis peaks at ``t = k T``, see the module docstring).
     """
-    points = check_points(via_points, "via_points")
-    degree = check_int(degree, "degree", 1)
+    points = check_points(via_points, None, "via_points")
+    degree = check_int(degree, None, "degree", 1)
     column = circulant_column(degree, points.shape[-1])
     try:
         solution = solve_circulant(column, points, baxis=-1, outaxis=-1)
@@ -127,9 +127,9 @@ def periodic_bspline(
         ``spline(t)`` has shape ``(m,) + t.shape`` for 2-D control points,
         ``t.shape`` for 1-D ones.
     """
-    points = check_points(control_points, "control_points")
-    degree = check_int(degree, "degree", 0)
-    span_s = check_positive(knot_span_s, "knot_span_s")
+    points = check_points(control_points, None, "control_points")
+    degree = check_int(degree, None, "degree", 0)
+    span_s = check_real(knot_span_s, None, "knot_span_s", positive=True)
     lag = via_point_lag(degree) if lag_spans is None else Fraction(lag_spans)
     whole = lag.numerator // lag.denominator
     fraction = float(lag - whole)

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.interpolate import BSpline
 
 from ..blocks import LagDifference, MovingAverage, ZeroOrderHold
-from ..blocks._checks import check_int, check_real
+from ..framework.checks import check_int, check_real
 from ..errors import ParameterError
 from ..framework.diagram import Diagram, DiagramBuilder
 

@@ -8,7 +8,7 @@ from typing import Optional
 import numpy as np
 
 from ..blocks import FIR, Delay, Enable, Gain, InternalModel, SequenceSource, Sum, ZeroOrderHold
-from ..blocks._checks import check_int, check_real
+from ..framework.checks import check_int, check_real
 from ..errors import DiagramError, ParameterError
 from ..framework.diagram import Diagram, DiagramBuilder
 from ..framework.ports import PortRef

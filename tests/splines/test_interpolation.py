@@ -150,7 +150,7 @@ def test_case_fir_with_r_4_is_close_to_the_exact_control_points():
         (lambda: cyclic_control_points(np.zeros((2, 0)), 3), "wrong shape"),
         (lambda: cyclic_control_points(VIA, 0), "degree is too small"),
         (lambda: fir_control_points(VIA, 3, -2), "r is too small"),
-        (lambda: periodic_bspline(VIA, 3, 0.0), "knot_span_s must be finite and positive"),
+        (lambda: periodic_bspline(VIA, 3, 0.0), "knot_span_s must be positive"),
         (lambda: periodic_bspline(VIA, 3, "x"), "knot_span_s must be a number"),
     ],
 )

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import hashlib
-import re
 import shutil
 import tempfile
 from dataclasses import dataclass, field
@@ -11,6 +10,7 @@ from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence, Union
 
 from ...errors import FmuError, ParameterError
+from ...framework import names
 from ...framework.diagram import Diagram
 from ...framework.layout import Layout
 from ...framework.quantities import Quantity, as_quantity
@@ -65,12 +65,6 @@ class ExportReport:
 
 #: The interfaces of each ``fmi_type``.
 INTERFACES = {"me": ("me",), "cs": ("cs",), "both": ("me", "cs")}
-
-
-def _identifier(name: str) -> str:
-    """A C and CasADi identifier from a model name: letters, digits, single underscores."""
-    ident = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", name)).strip("_")
-    return ident if ident[:1].isalpha() else f"m_{ident}".rstrip("_")
 
 
 def export_fmu(
@@ -180,7 +174,7 @@ def export_fmu(
             hint="export as Co-Simulation only (fmi_type='cs')",
         )
     name = model_name or path.stem
-    identifier = _identifier(name)
+    identifier = names.identifier(name, prefix="m_", squeeze=True)
     if layout.n_witness or layout.n_time_events:
         leaf = next(lf for lf in flat.leaves if lf.block.witnesses or lf.block.time_events)
         raise FmuError(

@@ -19,11 +19,12 @@ import numpy as np
 
 from ...errors import ParameterError
 from ...framework.block import LeafBlock
+from ...framework.names import identifier
 from .archive import FmuArchive, open_fmu
 from .errors import FmuError
 from .instance import FmuInstance
 from .run_instances import BlockRuns
-from .variables import PortMap, VariableGroup, group_variables, identifier, variable_width
+from .variables import PortMap, VariableGroup, group_variables, variable_width
 
 Settings = list[tuple[VariableGroup, Any]]
 

@@ -27,10 +27,10 @@ from typing import Any, Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
 
+from ...framework.names import identifier
 from .errors import FmuError
 
 _ELEMENT = re.compile(r"^(?P<base>.+)\[(?P<index>\s*\d+\s*(,\s*\d+\s*)*)\]$")
-_IDENT_BAD = re.compile(r"[^A-Za-z0-9_]")
 
 #: Real-valued variable types of FMI 2 and FMI 3.
 REAL_TYPES = ("Real", "Float64", "Float32")
@@ -159,14 +159,6 @@ def integer_range(type_name: str, fmi_major: int) -> tuple[int, int]:
     if type_name == "Enumeration":
         return _RANGES["Int32"] if fmi_major == 2 else _RANGES["Int64"]
     return _RANGES[type_name]
-
-
-def identifier(name: str) -> str:
-    """A model variable name made into a port/parameter identifier."""
-    ident = _IDENT_BAD.sub("_", name.strip())
-    if not ident or ident[0].isdigit():
-        ident = "_" + ident
-    return ident
 
 
 def _element(name: str) -> tuple[str, Optional[tuple[int, ...]]]:

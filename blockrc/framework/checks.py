@@ -1,9 +1,9 @@
-"""Constructor validation shared by the block modules.
+"""Parameter checks shared by the blocks, the subsystems, the splines and the analysis.
 
 Every helper raises a :class:`~blockrc.errors.ParameterError` (or a
 :class:`~blockrc.errors.ShapeMismatchError` for a signal whose inferred width
-does not fit) naming the block, the parameter, what was expected and what was
-found. Whatever the value -- any type, NaN, infinity, a number beyond the float
+does not fit) naming the block (``block``; ``None`` for a function that belongs
+to no block), the parameter, what was expected and what was found. Whatever the value -- any type, NaN, infinity, a number beyond the float
 range, a ragged list, an array of any shape -- the helpers raise nothing else
 (pinned by ``tests/test_bad_input_properties.py``). Sizes are bounded
 (:data:`MAX_COUNT`, :data:`MAX_PORTS`, :data:`MAX_STATE`), so that a typo such as
@@ -30,7 +30,7 @@ MAX_PORTS = 1_000
 MAX_STATE = 10_000_000
 
 
-def check_int(value: Any, block: str, parameter: str, minimum: int, maximum: int = MAX_COUNT) -> int:
+def check_int(value: Any, block: Optional[str], parameter: str, minimum: int, maximum: int = MAX_COUNT) -> int:
     """Return ``value`` as an int in ``[minimum, maximum]`` (bool refused), or raise."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise ParameterError(
@@ -50,7 +50,7 @@ def check_int(value: Any, block: str, parameter: str, minimum: int, maximum: int
     return int(value)
 
 
-def check_port_count(count: int, block: str, parameter: str) -> int:
+def check_port_count(count: int, block: Optional[str], parameter: str) -> int:
     """``count`` if a block may have that many ports (at most :data:`MAX_PORTS`), else raise."""
     if count > MAX_PORTS:
         raise ParameterError(f"{parameter} gives too many ports", block=block, parameter=parameter,
@@ -58,7 +58,7 @@ def check_port_count(count: int, block: str, parameter: str) -> int:
     return count
 
 
-def check_state_size(size: int, block: str, parameter: str) -> int:
+def check_state_size(size: int, block: Optional[str], parameter: str) -> int:
     """``size`` if a block may store that many numbers (at most :data:`MAX_STATE`), else raise."""
     if size > MAX_STATE:
         raise ParameterError(f"{parameter} gives a state that is too large", block=block, parameter=parameter,
@@ -66,7 +66,7 @@ def check_state_size(size: int, block: str, parameter: str) -> int:
     return size
 
 
-def check_flag(value: Any, block: str, parameter: str) -> bool:
+def check_flag(value: Any, block: Optional[str], parameter: str) -> bool:
     """``value`` as a bool (``True``/``False``, or a numpy bool), else raise."""
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
@@ -82,12 +82,12 @@ def _short_repr(value: Any) -> str:
     return text if len(text) <= 80 else text[:77] + "..."
 
 
-def check_optional_width(width: Any, block: str, parameter: str = "width") -> Optional[int]:
+def check_optional_width(width: Any, block: Optional[str], parameter: str = "width") -> Optional[int]:
     """``None`` (inferred) or a positive int signal width."""
     return None if width is None else check_int(width, block, parameter, 1)
 
 
-def check_real(value: Any, block: str, parameter: str, *, positive: bool = False, finite: bool = True) -> float:
+def check_real(value: Any, block: Optional[str], parameter: str, *, positive: bool = False, finite: bool = True) -> float:
     """Return ``value`` as a float (optionally > 0 and finite), or raise."""
     if isinstance(value, bool):
         raise ParameterError(f"{parameter} must be a number", block=block, parameter=parameter, found=_short_repr(value))
@@ -106,7 +106,7 @@ def check_real(value: Any, block: str, parameter: str, *, positive: bool = False
     return number
 
 
-def real_array(value: Any, block: str, parameter: str, *, finite: bool = True) -> np.ndarray:
+def real_array(value: Any, block: Optional[str], parameter: str, *, finite: bool = True) -> np.ndarray:
     """``value`` as a float array (any dimension), or raise."""
     try:
         with warnings.catch_warnings():  # a complex value is not silently cut to its real part
@@ -123,7 +123,7 @@ def real_array(value: Any, block: str, parameter: str, *, finite: bool = True) -
     return arr
 
 
-def real_vector(value: Any, block: str, parameter: str, *, finite: bool = True, nonempty: bool = True) -> np.ndarray:
+def real_vector(value: Any, block: Optional[str], parameter: str, *, finite: bool = True, nonempty: bool = True) -> np.ndarray:
     """``value`` (scalar or 1-D) as a 1-D float array, or raise."""
     arr = real_array(value, block, parameter, finite=finite)
     if arr.ndim > 1:
@@ -136,7 +136,7 @@ def real_vector(value: Any, block: str, parameter: str, *, finite: bool = True, 
     return arr
 
 
-def real_matrix(value: Any, block: str, parameter: str) -> np.ndarray:
+def real_matrix(value: Any, block: Optional[str], parameter: str) -> np.ndarray:
     """``value`` (scalar, vector as one row, or matrix) as a 2-D finite float array."""
     arr = real_array(value, block, parameter)
     if arr.ndim > 2:
@@ -150,7 +150,26 @@ def real_matrix(value: Any, block: str, parameter: str) -> np.ndarray:
     return arr.reshape(1, -1)
 
 
-def broadcast_vectors(values: dict[str, np.ndarray], block: str, width: Optional[int] = None) -> int:
+def check_points(values: Any, block: Optional[str], parameter: str) -> np.ndarray:
+    """Cyclic points as a finite float array: shape ``(N,)`` (one channel) or ``(m, N)``, ``N >= 1``."""
+    try:
+        array = np.array(values, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ParameterError(
+            f"{parameter} must be numeric", block=block, parameter=parameter,
+            expected="array of shape (m, N) or (N,)", found=_short_repr(values),
+        ) from exc
+    if array.ndim not in (1, 2) or array.shape[-1] == 0:
+        raise ParameterError(
+            f"{parameter} has the wrong shape", block=block, parameter=parameter,
+            expected="(m, N) or (N,) with N >= 1", found=f"shape {array.shape}",
+        )
+    if not np.all(np.isfinite(array)):
+        raise ParameterError(f"{parameter} must be finite", block=block, parameter=parameter, found="NaN or infinity")
+    return array
+
+
+def broadcast_vectors(values: dict[str, np.ndarray], block: Optional[str], width: Optional[int] = None) -> int:
     """Common width of named vectors (scalars broadcast), or raise a ParameterError."""
     sizes = {n: v.size for n, v in values.items() if v.size != 1}
     if width is not None:
@@ -164,7 +183,7 @@ def broadcast_vectors(values: dict[str, np.ndarray], block: str, width: Optional
     return distinct.pop() if distinct else 1
 
 
-def check_signs(signs: Any, block: str, parameter: str, allowed: str) -> tuple[str, ...]:
+def check_signs(signs: Any, block: Optional[str], parameter: str, allowed: str) -> tuple[str, ...]:
     """A string (``"+-"``) or a sequence of one-character operators from ``allowed``."""
     if isinstance(signs, str):
         items = tuple(signs)
@@ -185,7 +204,7 @@ def check_signs(signs: Any, block: str, parameter: str, allowed: str) -> tuple[s
     return items
 
 
-def check_same_widths(values: Sequence[Any], block: str, names: Sequence[str]) -> int:
+def check_same_widths(values: Sequence[Any], block: Optional[str], names: Sequence[str]) -> int:
     """Check that symbolic or numeric inputs share one width (called in callbacks)."""
     widths = {n: int(v.shape[0]) for n, v in zip(names, values)}
     if len(set(widths.values())) > 1:
@@ -196,7 +215,7 @@ def check_same_widths(values: Sequence[Any], block: str, names: Sequence[str]) -
     return next(iter(widths.values()))
 
 
-def check_matrix_shape(matrix: np.ndarray, shape: tuple[int, int], block: str, parameter: str) -> None:
+def check_matrix_shape(matrix: np.ndarray, shape: tuple[int, int], block: Optional[str], parameter: str) -> None:
     """Raise unless ``matrix.shape == shape``."""
     if matrix.shape != shape:
         raise ParameterError(
@@ -205,7 +224,7 @@ def check_matrix_shape(matrix: np.ndarray, shape: tuple[int, int], block: str, p
         )
 
 
-def port_widths(widths: Any, block: str) -> list[int]:
+def port_widths(widths: Any, block: Optional[str]) -> list[int]:
     """Port widths from a count (that many scalar ports) or a list of widths."""
     if isinstance(widths, numbers.Integral) and not isinstance(widths, bool):
         return [1] * check_port_count(check_int(widths, block, "widths", 1), block, "widths")
@@ -221,7 +240,7 @@ def port_widths(widths: Any, block: str) -> list[int]:
     return [check_int(w, block, "widths", 1) for w in items]
 
 
-def signal_width(initial: Any, width: Any, block: str, parameter: str = "initial") -> tuple[int, np.ndarray]:
+def signal_width(initial: Any, width: Any, block: Optional[str], parameter: str = "initial") -> tuple[int, np.ndarray]:
     """Width and initial value of a stateful block's signal.
 
     The width is ``width`` if given (a scalar ``initial`` is broadcast to it),
@@ -242,7 +261,7 @@ def signal_width(initial: Any, width: Any, block: str, parameter: str = "initial
 
 
 def check_history(
-    initial_history: Any, history_breakpoints: Any, block: str
+    initial_history: Any, history_breakpoints: Any, block: Optional[str]
 ) -> tuple[Optional[Callable[[float], Any]], tuple[float, ...]]:
     """Validate a delayed input's initial history (callable or None) and breakpoints."""
     if initial_history is not None and not callable(initial_history):
