@@ -8,7 +8,7 @@ analysis of repetitive control loops.
 from .errors import BlockrcError
 from .framework import (
     BlockState,
-    Constant as ConstantSampleTime,
+    ConstantSampleTime,
     Context,
     Continuous,
     Diagram,

@@ -2,7 +2,7 @@
 
 A package keeps a moved name by listing it in a module ``__getattr__``
 (:func:`moved_attribute`); a renamed keyword argument goes through
-:func:`renamed_keyword`. Both name the replacement in the warning.
+:func:`renamed_keywords`. Both name the replacement in the warning.
 """
 
 from __future__ import annotations
@@ -39,38 +39,54 @@ def moved_attribute(package: str, name: str, moved: Mapping[str, str]) -> Any:
     if target is None:
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
     module, _, new_name = target.partition(":")
-    warn_deprecated(f"{package}.{name}", f"{module}.{new_name}")
+    warn_deprecated(f"{package}.{name}", f"{module}.{new_name}", stacklevel=4)
     return getattr(importlib.import_module(module), new_name)
 
 
-def renamed_keyword(kwargs: dict[str, Any], old: str, new: str, value: Optional[Any], where: str) -> Any:
-    """Take the deprecated keyword ``old`` out of ``kwargs`` in place of ``new``.
+def renamed_keywords(where: str, given: dict[str, Any], renames: Mapping[str, str]) -> dict[str, Any]:
+    """Take the deprecated keywords of ``renames`` out of ``given`` (in place), one warning each.
 
     Parameters
     ----------
-    kwargs : dict
-        The caller's extra keywords; ``old`` is removed from it.
-    old, new : str
-        The deprecated and the current keyword.
-    value : object or None
-        The value given for ``new`` (None: not given).
     where : str
         The function, for the messages (e.g. ``"simulate"``).
+    given : dict
+        The caller's extra keywords.
+    renames : mapping of str to str
+        ``old keyword -> new keyword``.
 
     Returns
     -------
-    object
-        The value to use for ``new``.
+    dict
+        ``new keyword -> value`` for each old keyword that was given.
+    """
+    out = {}
+    for old, new in renames.items():
+        if old in given:
+            warn_deprecated(f"{where}({old}=...)", f"{where}({new}=...)", stacklevel=4)
+            out[new] = given.pop(old)
+    return out
+
+
+def required_value(where: str, name: str, value: Optional[Any], renamed: Mapping[str, Any]) -> Any:
+    """The value of the argument ``name``, given as itself or under its deprecated name.
+
+    Returns ``value`` when the deprecated name was not used (``None`` if neither
+    was given: the caller's own check then names the argument).
 
     Raises
     ------
     TypeError
-        Both keywords were given.
+        Given both ways.
     """
-    if old not in kwargs:
-        return value
-    old_value = kwargs.pop(old)
-    if value is not None:
-        raise TypeError(f"{where}() got both {new!r} and its deprecated name {old!r}; give only {new!r}")
-    warn_deprecated(f"{where}({old}=...)", f"{where}({new}=...)", stacklevel=4)
-    return old_value
+    if name in renamed:
+        if value is not None:
+            raise TypeError(f"{where}() got {name!r} and its deprecated name; give only {name!r}")
+        return renamed[name]
+    return value
+
+
+def no_other_keywords(where: str, given: Mapping[str, Any]) -> None:
+    """Raise ``TypeError`` for a keyword left in ``given`` (neither current nor deprecated)."""
+    if given:
+        raise TypeError(f"{where}() got an unexpected keyword argument {sorted(given)[0]!r}")

@@ -14,8 +14,8 @@ FMU_EXPORT = {
     "parameters": [f"arm.{name}" for name in ("J", "d", "m", "lc", "l", "g0")],
     "description": "two-link planar arm, paper eq. (14) with viscous friction",
     "output_derivatives": True,
-    "stop_time": 2.0,
-    "step_size": 0.01,
+    "stop_time_s": 2.0,
+    "step_size_s": 0.01,
 }
 
 

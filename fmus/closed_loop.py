@@ -9,8 +9,8 @@ from blockrc.paper.runs import build_scheme
 
 FMU_EXPORT = {
     "description": "paper Fig. 2: repetitive control of the two-link arm, nominal case",
-    "stop_time": 9.0,
-    "step_size": 0.05,
+    "stop_time_s": 9.0,
+    "step_size_s": 0.05,
 }
 
 

@@ -13,8 +13,8 @@ from blockrc.paper.controller import rc_controller
 FMU_EXPORT = {
     "description": "repetitive controller of paper Fig. 2 (generator, PD inverse dynamics, RC loop)",
     "output_derivatives": True,
-    "stop_time": 4.5,
-    "step_size": 0.01,
+    "stop_time_s": 4.5,
+    "step_size_s": 0.01,
 }
 
 

@@ -14,7 +14,7 @@ package without an entry in :data:`VALID_BLOCK_ARGUMENTS` fails
 ``test_every_public_block_is_covered``). Adding another entry point is one line in
 :data:`ENTRY_POINTS`, e.g.::
 
-    EntryPoint("simulate", simulate, lambda r: {"diagram": r.diagram, "stop_time": 1.0}),
+    EntryPoint("simulate", simulate, lambda r: {"diagram": r.diagram, "stop_time_s": 1.0}),
 
 See docs/guarantees.md (G1).
 """
@@ -150,9 +150,9 @@ ENTRY_POINTS: list[EntryPoint] = [_block_entry(name) for name in sorted(VALID_BL
                extra=("parameters", "start_values", "port_map", "offset_s", "build_from_sources")),
     EntryPoint("export_fmu", export_fmu, lambda r: {"diagram": r.diagram, "path": r.folder / "tiny.fmu",
                                                     "validate": False}),
-    EntryPoint("simulate", simulate, lambda r: {"diagram": r.diagram, "stop_time": 0.5, "context": _fed(r.diagram)},
-               extra=("rtol", "atol", "path", "method", "nodes", "max_interval_s", "event_tol_s", "zeno_events")),
-    EntryPoint("simulate_batch", simulate_batch, lambda r: {"diagram": r.diagram, "stop_time": 0.5,
+    EntryPoint("simulate", simulate, lambda r: {"diagram": r.diagram, "stop_time_s": 0.5, "context": _fed(r.diagram)},
+               extra=("rtol", "atol", "engine", "whole_run", "method", "nodes", "max_interval_s", "event_tol_s", "zeno_events")),
+    EntryPoint("simulate_batch", simulate_batch, lambda r: {"diagram": r.diagram, "stop_time_s": 0.5,
                                                             "contexts": [_fed(r.diagram)]}),
 ]
 

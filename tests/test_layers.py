@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import ast
 import re
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Iterable, Iterator, Mapping, Sequence
@@ -65,12 +66,19 @@ def module_name(path: Path, root: Path, package: str) -> str:
     return ".".join([package, *parts])
 
 
+def _parse_all(paths: Sequence[Path]) -> list[ast.Module]:
+    """The syntax trees, parsed on a fresh thread: CPython 3.11's parser can fail with "AST constructor
+    recursion depth mismatch" on a thread whose recursion counter an earlier extension call left off."""
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        return pool.submit(lambda: [ast.parse(p.read_text(encoding="utf-8"), filename=str(p)) for p in paths]).result()
+
+
 def import_edges(root: Path, package: str) -> Iterator[Edge]:
     """Every import of ``package`` (whose folder is ``root``) by one of its own modules."""
-    for path in sorted(root.rglob("*.py")):
+    paths = sorted(root.rglob("*.py"))
+    for path, tree in zip(paths, _parse_all(paths)):
         source = module_name(path, root, package)
         is_package = path.name == "__init__.py"
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
         for node in ast.walk(tree):
             targets: list[str] = []
             if isinstance(node, ast.Import):

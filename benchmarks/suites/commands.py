@@ -93,7 +93,7 @@ def sweep(env: dict[str, str], work: Path) -> list[dict[str, Any]]:
 def simulate(env: dict[str, str], work: Path) -> list[dict[str, Any]]:
     env = {**env, "PYTHONPATH": str(ROOT)}
     out = []
-    for extra in ([], ["--method", "rk4", "--step-s", "1e-3", "--jit"]):
+    for extra in ([], ["--whole-run", "--step-s", "1e-3", "--jit"]):
         entry = _run(["simulate", "models/demo_multirate.py", "--out", str(work / "simulate"), *extra], env, ROOT)
         entry["label"] = "simulate " + (" ".join(extra) or "(CVODES)")
         entry["reported_s"] = _number(r"wall time ([\d.]+) s since the command started", entry["stdout"])

@@ -87,7 +87,7 @@ def zeno_seconds(path: str) -> float:
 
     start = time.perf_counter()
     try:
-        simulate(bouncing_ball.build(H0, E, G, 0.0), STOP, path=path)
+        simulate(bouncing_ball.build(H0, E, G, 0.0), STOP, engine=path)
     except ZenoError:
         return time.perf_counter() - start
     return float("nan")

@@ -38,7 +38,7 @@ FLOOR = "floor"
 BLOCKRC_TIGHT = {"rtol": 1e-9, "atol": 1e-11}
 #: blockrc's whole-run compiled path: RK4 at a fixed step, generated C (compiled once, cached), recording q
 #: (what every row computes).
-BLOCKRC_UNROLLED = {"method": "rk4", "step_s": 4e-3, "jit": True, "record": ("q",)}
+BLOCKRC_UNROLLED = {"whole_run": True, "step_s": 4e-3, "jit": True, "record": ("q",)}
 
 
 @dataclass

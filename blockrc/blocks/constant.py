@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any, Optional
 
 from ..framework.block import LeafBlock
-from ..framework.sample_time import Constant as ConstantTime
+from ..framework.sample_time import ConstantSampleTime
 from ..framework.checks import real_vector
 
 
@@ -37,4 +37,4 @@ class Constant(LeafBlock):
         v = real_vector(value, name, "value")
         self.declare_parameter("value", v)
         self.declare_output("y", lambda t, x, u, p: p["value"], width=v.size, depends_on=(), unit=unit)
-        self.declare_sample_time(ConstantTime())
+        self.declare_sample_time(ConstantSampleTime())

@@ -54,7 +54,7 @@ class PythonFunction(LeafBlock):
     inputs taken as zero (``docs/semantics.md``, S4).
 
     The block is not symbolic: a continuous ``PythonFunction`` makes the
-    diagram run on the interpreted path (``path="compiled"`` is refused); a
+    diagram run on the interpreted engine (``engine="compiled"`` is refused); a
     periodic one runs in Python at its events on either path.
 
     Parameters

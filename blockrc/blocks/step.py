@@ -8,7 +8,7 @@ import casadi as ca
 
 from ..errors import ParameterError, SampleTimeError
 from ..framework.block import LeafBlock
-from ..framework.sample_time import Constant, TimeLike, to_fraction
+from ..framework.sample_time import ConstantSampleTime, TimeLike, to_fraction
 from ..framework.checks import broadcast_vectors, real_vector
 
 class Step(LeafBlock):
@@ -64,7 +64,7 @@ class Step(LeafBlock):
             self.declare_parameter(key, value if value.size == width else value.repeat(width))
         if step_time == 0:
             self.declare_output("y", lambda t, x, u, p: p["final"], width=width, depends_on=())
-            self.declare_sample_time(Constant())
+            self.declare_sample_time(ConstantSampleTime())
             return
         switch = float(step_time)
         self.declare_discrete_state([0.0])

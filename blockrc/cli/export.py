@@ -4,7 +4,7 @@ The FMU type defaults to Co-Simulation when a block reads a delayed input
 (Model Exchange cannot carry delay history: the importer's solver owns the
 steps), else Model Exchange. The model file may define ``FMU_EXPORT``, a dict of keywords for
 :func:`blockrc.fmi.export.export_fmu` (``parameters``, ``units``, ``description``,
-``output_derivatives``, ``stop_time``, ``step_size``, ``quantities``). The FMU is validated
+``output_derivatives``, ``stop_time_s``, ``step_size_s``, ``quantities``). The FMU is validated
 before it is written (FMPy validation, a run through FMPy, comparison with
 blockrc); ``--no-validate`` skips that.
 """

@@ -129,7 +129,7 @@ def _cache_counts(client: Any) -> str:
 
 
 def _path_text(options: Any) -> str:
-    if options.method == "rk4":
+    if options.whole_run:
         return f"whole run compiled to C (RK4, step {options.step_s:g} s)"
     return f"CVODES (rtol {options.rtol:g}, atol {options.atol:g})"
 

@@ -67,24 +67,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--out", type=Path, metavar="DIR", help="output folder (default: results/<model stem>/)")
     parser.add_argument(
-        "--path", choices=("auto", "compiled", "interpreted"), default="auto",
-        help="simulation path: compiled (CasADi + CVODES), interpreted (scipy), or auto (default)",
+        "--engine", choices=("auto", "compiled", "interpreted"), default=None,
+        help="simulation engine: compiled (CasADi + CVODES), interpreted (scipy), or auto (default)",
     )
+    parser.add_argument("--path", choices=("auto", "compiled", "interpreted"), default=None, dest="old_path",
+                        help=argparse.SUPPRESS)  # the deprecated name of --engine
     parser.add_argument("--rtol", type=float, metavar="R", help="relative tolerance (default %(default)s)",
                         default=SimulationOptions.rtol)
     parser.add_argument("--atol", type=float, metavar="A", help="absolute tolerance (default %(default)s)",
                         default=SimulationOptions.atol)
     parser.add_argument(
         "--method", metavar="NAME",
-        help="integrator: bdf or adams (CVODES, the default bdf), rk4 (the whole run compiled, fixed step "
-        "--step-s), or a solve_ivp method on the interpreted path",
+        help="integrator: bdf or adams (CVODES, the default bdf), rk4 (the same as --whole-run), or a solve_ivp "
+        "method on the interpreted engine",
     )
-    parser.add_argument("--step-s", type=float, metavar="S", help="largest step of --method rk4 [s]")
+    parser.add_argument("--whole-run", action="store_true",
+                        help="compile the whole run into one function (fixed RK4 steps of at most --step-s)")
+    parser.add_argument("--step-s", type=float, metavar="S", help="largest step of --whole-run [s]")
     parser.add_argument("--jit", action="store_true", help="generate C and compile it with gcc (compiled path)")
     parser.add_argument(
         "--record", metavar="all|signals|A,B", default=None,
         help="signals kept (and written to results.csv): all, signals (the exported outputs and the selected "
-        "signals) or a list (default: all, with --method rk4: signals)",
+        "signals) or a list (default: all, with --whole-run: signals)",
     )
     parser.add_argument(
         "--signals", metavar="A,B", type=_comma_list,
@@ -135,13 +139,13 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     stop_time = _stop_time(args.stop_time, model)
     signals = _selected_signals(args.signals, model, diagram)
     options = _options(args, diagram, signals)
-    show_progress = (args.progress if args.progress is not None else True) and options.method != "rk4"
+    show_progress = (args.progress if args.progress is not None else True) and not options.whole_run
 
     out = _output_folder(args.out if args.out is not None else Path("results") / model.stem)
     clock = _lap(steps, "build", clock)
 
     simulator = Simulator(diagram, options=options)
-    if options.method == "rk4":  # the whole run is traced and compiled (or loaded) before it runs
+    if options.whole_run:  # the whole run is traced and compiled (or loaded) before it runs
         from ..simulation.unrolled import raise_if_not_unrollable, unrolled_run
 
         raise_if_not_unrollable(simulator)
@@ -177,12 +181,19 @@ def _lap(steps: dict[str, float], name: str, since: float) -> float:
 
 
 def _options(args: argparse.Namespace, diagram: Diagram, signals: tuple[str, ...]) -> SimulationOptions:
-    values: dict[str, Any] = {"path": args.path, "rtol": args.rtol, "atol": args.atol, "jit": args.jit}
+    engine = args.engine
+    if args.old_path is not None:
+        print("warning: --path is deprecated and will be removed in the next release; use --engine",
+              file=sys.stderr, flush=True)
+        engine = engine or args.old_path
+    whole_run = bool(args.whole_run or (args.method and args.method.lower() == "rk4"))
+    values: dict[str, Any] = {"engine": engine or "auto", "rtol": args.rtol, "atol": args.atol, "jit": args.jit,
+                              "whole_run": whole_run}
     if args.method:
         values["method"] = args.method
     if args.step_s is not None:
         values["step_s"] = args.step_s
-    record = args.record or ("signals" if args.method == "rk4" else "all")
+    record = args.record or ("signals" if whole_run else "all")
     if record == "signals":
         values["record"] = default_record(diagram.flat, signals)
     elif record != "all":
@@ -363,7 +374,7 @@ def _csv_columns(flat: FlatSystem, result: Optional[SimulationResult] = None) ->
 
 def _integrator(options: SimulationOptions) -> str:
     jit = ", C" if options.jit else ""
-    if options.method == "rk4":
+    if options.whole_run:
         return f"whole run compiled, RK4 step {options.step_s:g} s{jit}"
     method = f"{options.method}, " if options.method else ""
     return f"{method}rtol {options.rtol:g}, atol {options.atol:g}{jit}"

@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import BlockDefinitionError, BlockOwnershipError, DiagramError, FrozenBlockError, ParameterError, SampleTimeError, UnknownPortError
 from .events import Direction, RunResource, TimeEvent, Witness
 from .ports import DelayedInput, InputPort, OutputPort, PortRef, SameAs, Unit
-from .sample_time import Constant, Continuous, Inherited, Periodic, SampleTime, TimeLike
+from .sample_time import ConstantSampleTime, Continuous, Inherited, Periodic, SampleTime, TimeLike
 
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -277,9 +277,9 @@ class LeafBlock(Block):
         self._update = update
 
     def declare_sample_time(self, sample_time: SampleTime) -> None:
-        """Set the sample time of a stateless block (Continuous, Inherited, Constant)."""
+        """Set the sample time of a stateless block (Continuous, Inherited, ConstantSampleTime)."""
         self._check_open("declare sample time")
-        if not isinstance(sample_time, (Continuous, Inherited, Constant, Periodic)):
+        if not isinstance(sample_time, (Continuous, Inherited, ConstantSampleTime, Periodic)):
             raise BlockDefinitionError("unknown sample time", block=self.name, found=repr(sample_time))
         self._sample_time = sample_time
 

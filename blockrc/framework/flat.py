@@ -15,7 +15,7 @@ import networkx as nx
 from ..errors import AlgebraicLoopError, BlockDefinitionError, DiagramError, ShapeMismatchError
 from .block import Block, LeafBlock
 from .ports import PortRef, SameAs
-from .sample_time import Constant, Continuous, Inherited, Periodic, TickClock
+from .sample_time import ConstantSampleTime, Continuous, Inherited, Periodic, TickClock
 
 if TYPE_CHECKING:
     from .diagram import Diagram
@@ -363,6 +363,6 @@ def classify(block: Block) -> str:
         return "periodic"
     if isinstance(st, Continuous):
         return "continuous"
-    if isinstance(st, Constant):
+    if isinstance(st, ConstantSampleTime):
         return "constant"
     return "inherited"

@@ -5,7 +5,8 @@ Sample times are named types, never an overloaded float:
 * :class:`Continuous` -- evaluated at every solver step (continuous states, algebra);
 * :class:`Periodic` -- hits at ``offset + k * period``, ``k = 0, 1, ...``;
 * :class:`Inherited` -- takes its timing from its inputs (evaluated like algebra);
-* :class:`Constant` -- evaluated once.
+* :class:`ConstantSampleTime` -- evaluated once (named so that it does not clash
+  with the :class:`~blockrc.blocks.Constant` block; ``Constant`` is its deprecated name).
 
 Periods and offsets are stored as :class:`fractions.Fraction`. A float such as
 ``0.1`` is read through its shortest decimal representation (``Fraction("0.1")``
@@ -20,8 +21,9 @@ import sys
 from dataclasses import dataclass
 from fractions import Fraction
 from math import gcd
-from typing import Iterable, Union
+from typing import Any, Iterable, Union
 
+from ..deprecation import warn_deprecated
 from ..errors import SampleTimeError
 
 TimeLike = Union[int, float, str, Fraction]
@@ -83,7 +85,7 @@ class Inherited:
 
 
 @dataclass(frozen=True)
-class Constant:
+class ConstantSampleTime:
     """The block's outputs never change during a run."""
 
     def __str__(self) -> str:
@@ -139,7 +141,7 @@ class Periodic:
         return f"periodic({self.period})"
 
 
-SampleTime = Union[Continuous, Periodic, Inherited, Constant]
+SampleTime = Union[Continuous, Periodic, Inherited, ConstantSampleTime]
 
 
 def _lcm(a: int, b: int) -> int:
@@ -197,3 +199,10 @@ class TickClock:
         """Whether rate ``rate_index`` hits at tick ``ticks``."""
         p, o = self._period_ticks[rate_index], self._offset_ticks[rate_index]
         return ticks >= o and (ticks - o) % p == 0
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Constant":
+        warn_deprecated("blockrc.framework.sample_time.Constant", "blockrc.framework.sample_time.ConstantSampleTime")
+        return ConstantSampleTime
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

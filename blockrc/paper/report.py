@@ -143,7 +143,7 @@ def write_report(
 
 def integrator_text(options: SimulationOptions) -> str:
     """How the runs were integrated, in words."""
-    if options.method == "rk4":
+    if options.whole_run:
         compiled = "compiled to C" if options.jit else "on CasADi's virtual machine"
         return (f"classical Runge-Kutta (RK4), fixed steps of at most {options.step_s:g} s, the whole run "
                 f"{compiled}")

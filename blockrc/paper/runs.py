@@ -17,7 +17,7 @@ PAPER_OPTIONS = SimulationOptions(rtol=1e-10, atol=1e-12)
 #: The whole run compiled to C (fixed-step RK4, 4 ms): about 1e-9 rad from PAPER_OPTIONS on
 #: the case file's runs, and ten times faster once compiled (compiled once per knot span and
 #: scheme, cached on disk). ``blockrc sweep --paper-fig9 --fast`` uses it.
-FAST_OPTIONS = SimulationOptions(method="rk4", step_s=4e-3, jit=True, record=("q",))
+FAST_OPTIONS = SimulationOptions(whole_run=True, step_s=4e-3, jit=True, record=("q",))
 
 
 @dataclass(frozen=True)

@@ -11,10 +11,11 @@ results equal :func:`~blockrc.simulation.simulator.simulate`'s, number for numbe
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
+from ..deprecation import no_other_keywords, renamed_keywords, required_value
 from ..errors import DiagramError, ParameterError, SimulationError
 from ..framework.context import Context
 from ..framework.diagram import Diagram
@@ -27,9 +28,10 @@ from .simulator import Simulator, check_time
 
 def simulate_batch(
     diagram: Diagram,
-    stop_time: float,
-    contexts: Sequence[Context],
+    stop_time_s: Optional[float] = None,
+    contexts: Optional[Sequence[Context]] = None,
     options: Optional[SimulationOptions] = None,
+    **deprecated: Any,
 ) -> list[SimulationResult]:
     """Simulate ``diagram`` once per context, all runs in one batch.
 
@@ -37,8 +39,9 @@ def simulate_batch(
     ----------
     diagram : Diagram
         A built diagram whose continuous part is symbolic (the compiled path).
-    stop_time : float
-        End time [s], as in :func:`~blockrc.simulation.simulator.simulate`.
+    stop_time_s : float
+        End time [s], as in :func:`~blockrc.simulation.simulator.simulate`
+        (``stop_time=`` is its deprecated name).
     contexts : sequence of Context
         One per run, from ``diagram.create_context()``; all at the same start time.
     options : SimulationOptions, optional
@@ -53,10 +56,12 @@ def simulate_batch(
     """
     if not isinstance(diagram, Diagram):
         raise DiagramError("simulate_batch needs a built Diagram", expected="Diagram", found=type(diagram).__name__)
-    stop = check_time(stop_time, "stop_time")
+    renamed = renamed_keywords("simulate_batch", deprecated, {"stop_time": "stop_time_s"})
+    no_other_keywords("simulate_batch", deprecated)
+    stop = check_time(required_value("simulate_batch", "stop_time_s", stop_time_s, renamed), "stop_time_s")
     if options is not None and not isinstance(options, SimulationOptions):
         raise ParameterError("options must be SimulationOptions", parameter="options", found=type(options).__name__)
-    options = (options or SimulationOptions()).with_(path="compiled")
+    options = (options or SimulationOptions()).with_(engine="compiled")
     if isinstance(contexts, (str, bytes, np.ndarray)) or not hasattr(contexts, "__iter__"):
         raise ParameterError("contexts must be a sequence of Context", parameter="contexts",
                              expected="[diagram.create_context(), ...]", found=type(contexts).__name__)
@@ -72,7 +77,7 @@ def simulate_batch(
             "the runs of a batch must start at the same time",
             expected="one start time", found=sorted({ctx.time for ctx in contexts}),
         )
-    if options.method == "rk4":
+    if options.whole_run:
         return _unrolled_batch(diagram, contexts, options, stop)
     sims = [Simulator(diagram, ctx, options) for ctx in contexts]
     sims[0].check_length(stop)
@@ -133,7 +138,7 @@ def _one_by_one(sims: list[Simulator], stop: float) -> list[SimulationResult]:
 def _unrolled_batch(
     diagram: Diagram, contexts: Sequence[Context], options: SimulationOptions, stop: float,
 ) -> list[SimulationResult]:
-    """method='rk4': one call of the whole-run function mapped over the runs.
+    """whole_run=True: one call of the whole-run function mapped over the runs.
 
     The run reads each context as it is (it is not changed) and computes its
     own start-up, so one simulator serves the whole batch.

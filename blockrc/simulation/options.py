@@ -4,20 +4,21 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from typing import Any, Optional, Sequence, Union
 
+from ..deprecation import warn_deprecated
 from ..errors import ParameterError
 
-#: Paths a diagram can be simulated on.
-PATHS = ("auto", "compiled", "interpreted")
-#: Methods of the compiled path (CVODES; ``rk4`` compiles the whole run), any case.
+#: Engines a diagram can be simulated on.
+ENGINES = ("auto", "compiled", "interpreted")
+#: Methods of the compiled engine (CVODES; ``rk4`` with ``whole_run=True``), any case.
 COMPILED_METHODS = ("bdf", "adams", "rk4")
 #: Methods of ``scipy.integrate.solve_ivp`` (the interpreted path), spelled as scipy spells them.
 INTERPRETED_METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class SimulationOptions:
     """How a diagram is simulated.
 
@@ -25,22 +26,30 @@ class SimulationOptions:
     ----------
     rtol, atol : float
         Relative and absolute tolerance of the variable-step integrator.
-    path : {"auto", "compiled", "interpreted"}
+    engine : {"auto", "compiled", "interpreted"}
         ``"compiled"`` fuses the continuous part into one CasADi function and
         integrates it with CVODES (no Python per step); ``"interpreted"`` evaluates
         block by block in Python under scipy's ``solve_ivp``. ``"auto"`` picks
-        compiled whenever every non-periodic block is symbolic.
+        compiled whenever every non-periodic block is symbolic. The result names
+        the engine that ran (``SimulationResult.engine``). (Formerly ``path``:
+        ``path=`` still works for one release, with a ``DeprecationWarning``.)
     method : str, optional
-        Integrator: for the compiled path ``"bdf"`` (default) or ``"adams"``
-        (CVODES, variable step to ``rtol``/``atol``), or ``"rk4"``: classical
-        Runge-Kutta with a fixed step of at most ``step_s``, and the whole run
-        compiled into one function (see :mod:`blockrc.simulation.unrolled`);
-        for the interpreted path a ``solve_ivp`` method (:data:`INTERPRETED_METHODS`,
-        default ``"DOP853"``, or a subclass of ``scipy.integrate.OdeSolver``).
-        An unknown name is refused here; with ``path="interpreted"`` only the
-        ``solve_ivp`` names (and ``"rk4"``) are accepted.
+        Integrator: for the compiled engine ``"bdf"`` (default) or ``"adams"``
+        (CVODES, variable step to ``rtol``/``atol``); for the interpreted engine a
+        ``solve_ivp`` method (:data:`INTERPRETED_METHODS`, default ``"DOP853"``, or
+        a subclass of ``scipy.integrate.OdeSolver``); ``"rk4"`` (classical
+        Runge-Kutta with a fixed step of at most ``step_s``) with ``whole_run``.
+        An unknown name is refused here; with ``engine="interpreted"`` only the
+        ``solve_ivp`` names are accepted.
+    whole_run : bool
+        Compile the whole run, from its start to its stop time, into one function
+        (see :mod:`blockrc.simulation.unrolled`): fixed RK4 steps of at most
+        ``step_s``, every event instant known before the run, only symbolic
+        blocks; ``method`` is ``"rk4"``. Default False: the scheduler runs interval
+        by interval. (``method="rk4"`` alone still selects it for one release,
+        with a ``DeprecationWarning``.)
     step_s : float, optional
-        Largest step of ``method="rk4"`` [s] (required with it). The steps land on
+        Largest step of the whole run [s] (required with ``whole_run``). The steps land on
         every sample instant and recorded node; accuracy is the user's choice here,
         not controlled by ``rtol``/``atol``.
     nodes : int
@@ -67,8 +76,8 @@ class SimulationOptions:
 
     record : sequence of str, optional
         The signals the result keeps: exported outputs or block outputs
-        ``path.port``. Default ``None``: every signal. The whole-run path
-        (``method="rk4"``) computes only these at the recorded points (and what
+        ``path.port``. Default ``None``: every signal. The whole run
+        (``whole_run=True``) computes only these at the recorded points (and what
         the delay history needs), which makes long runs of large diagrams much
         cheaper; the other paths compute every signal and keep these. Reading
         another signal from the result raises :class:`~blockrc.errors.DiagramError`.
@@ -78,12 +87,12 @@ class SimulationOptions:
     ParameterError
         A field has the wrong type or is out of range (naming the field):
         tolerances and steps must be finite and positive, ``nodes`` an integer
-        >= 2, ``max_steps`` an integer >= 1, ``jit`` a bool.
+        >= 2, ``max_steps`` an integer >= 1, ``jit`` and ``whole_run`` bools.
     """
 
     rtol: float = 1e-8
     atol: float = 1e-10
-    path: str = "auto"
+    engine: str = "auto"
     method: Optional[str] = None
     nodes: int = 17
     max_interval_s: Optional[float] = None
@@ -95,6 +104,31 @@ class SimulationOptions:
     max_event_iterations: int = 100
     zeno_gap_s: float = 1e-9
     zeno_events: int = 20
+    whole_run: bool = False
+
+    def __init__(
+        self, rtol: float = 1e-8, atol: float = 1e-10, engine: str = "auto", method: Optional[str] = None,
+        nodes: int = 17, max_interval_s: Optional[float] = None, max_steps: int = 100_000, jit: bool = False,
+        step_s: Optional[float] = None, record: Optional[Union[tuple[str, ...], Sequence[str]]] = None,
+        event_tol_s: float = 1e-12, max_event_iterations: int = 100, zeno_gap_s: float = 1e-9,
+        zeno_events: int = 20, whole_run: bool = False, *, path: Optional[str] = None,
+    ) -> None:
+        if path is not None:
+            warn_deprecated("SimulationOptions(path=...)", "SimulationOptions(engine=...)")
+            engine = path
+        values = dict(rtol=rtol, atol=atol, engine=engine, method=method, nodes=nodes, max_interval_s=max_interval_s,
+                      max_steps=max_steps, jit=jit, step_s=step_s, record=record, event_tol_s=event_tol_s,
+                      max_event_iterations=max_event_iterations, zeno_gap_s=zeno_gap_s, zeno_events=zeno_events,
+                      whole_run=whole_run)
+        for name, value in values.items():
+            object.__setattr__(self, name, value)
+        self.__post_init__()
+
+    @property
+    def path(self) -> str:
+        """Deprecated name of :attr:`engine`."""
+        warn_deprecated("SimulationOptions.path", "SimulationOptions.engine")
+        return self.engine
 
     def __post_init__(self) -> None:
         if self.record is not None:
@@ -106,13 +140,14 @@ class SimulationOptions:
                     found=repr(self.record),
                 )
             object.__setattr__(self, "record", names)
-        if not isinstance(self.path, str) or self.path not in PATHS:
-            raise ParameterError("unknown simulation path", parameter="path", expected="'auto', 'compiled' or 'interpreted'",
-                                 found=repr(self.path))
+        if not isinstance(self.engine, str) or self.engine not in ENGINES:
+            raise ParameterError("unknown simulation engine", parameter="engine",
+                                 expected="'auto', 'compiled' or 'interpreted'", found=repr(self.engine))
         if not (_is_real(self.rtol) and self.rtol > 0 and _is_real(self.atol) and self.atol > 0):
             raise ParameterError("tolerances must be positive", parameter="rtol, atol", expected="finite numbers > 0",
                                  found=f"rtol={self.rtol!r}, atol={self.atol!r}")
-        _check_method(self.method, self.path)
+        _check_whole_run(self)
+        _check_method(self.method, self.engine)
         _check_integer("nodes", self.nodes, 2)
         _check_optional_positive("max_interval_s", self.max_interval_s)
         _check_integer("max_steps", self.max_steps, 1)
@@ -126,15 +161,21 @@ class SimulationOptions:
                                      expected="a number > 0 [s]", found=repr(value)[:80])
         _check_integer("max_event_iterations", self.max_event_iterations, 1)
         _check_integer("zeno_events", self.zeno_events, 1)
-        if isinstance(self.method, str) and self.method.lower() == "rk4" and self.step_s is None:
+        if self.whole_run and self.step_s is None:
             raise ParameterError(
-                "method='rk4' needs a positive step", parameter="step_s", expected="step_s > 0 [s]", found=self.step_s,
-                hint="e.g. SimulationOptions(method='rk4', step_s=1e-3)",
+                "the whole run (method='rk4') needs a positive step", parameter="step_s", expected="step_s > 0 [s]",
+                found=self.step_s, hint="e.g. SimulationOptions(whole_run=True, step_s=1e-3)",
             )
 
-    def with_(self, **changes: object) -> "SimulationOptions":
-        """A copy with some fields changed."""
-        return replace(self, **changes)  # type: ignore[arg-type]
+    def with_(self, **changes: Any) -> "SimulationOptions":
+        """A copy with some fields changed (``path=`` is the deprecated name of ``engine=``)."""
+        if "path" in changes:
+            warn_deprecated("SimulationOptions.with_(path=...)", "SimulationOptions.with_(engine=...)")
+            changes["engine"] = changes.pop("path")
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise TypeError(f"SimulationOptions has no field {unknown[0]!r}")
+        return replace(self, **changes)
 
 
 def _is_real(value: Any) -> bool:
@@ -159,8 +200,30 @@ def _check_optional_positive(name: str, value: Any) -> None:
                              found=repr(value))
 
 
+def _check_whole_run(options: SimulationOptions) -> None:
+    """``whole_run`` is a bool and goes with ``method="rk4"`` (``method="rk4"`` alone: deprecated)."""
+    if not isinstance(options.whole_run, bool):
+        raise ParameterError("whole_run must be True or False", parameter="whole_run", found=repr(options.whole_run))
+    rk4 = isinstance(options.method, str) and options.method.lower() == "rk4"
+    if options.whole_run:
+        if options.method is None:
+            object.__setattr__(options, "method", "rk4")
+        elif not rk4:
+            raise ParameterError(
+                "the whole run is compiled with fixed RK4 steps only", parameter="method", expected="'rk4' or None",
+                found=repr(options.method), hint="drop whole_run=True to integrate interval by interval",
+            )
+        if options.engine == "interpreted":
+            raise ParameterError("the whole run is compiled: it has no interpreted engine", parameter="engine",
+                                 expected="'auto' or 'compiled' with whole_run=True", found=repr(options.engine))
+    elif rk4:
+        warn_deprecated("SimulationOptions(method='rk4') without whole_run=True",
+                        "SimulationOptions(whole_run=True, step_s=...)", stacklevel=5)
+        object.__setattr__(options, "whole_run", True)
+
+
 def _check_method(method: Any, path: str) -> None:
-    """A method the path can use: see :data:`COMPILED_METHODS` and :data:`INTERPRETED_METHODS`."""
+    """A method the engine can use: see :data:`COMPILED_METHODS` and :data:`INTERPRETED_METHODS`."""
     if method is None:
         return
     if isinstance(method, type):
@@ -168,18 +231,18 @@ def _check_method(method: Any, path: str) -> None:
 
         if issubclass(method, OdeSolver) and path == "interpreted":
             return
-        raise ParameterError("a solver class is a method of the interpreted path only", parameter="method",
-                             expected="a subclass of scipy.integrate.OdeSolver with path='interpreted'",
-                             found=f"{method!r} with path={path!r}")
+        raise ParameterError("a solver class is a method of the interpreted engine only", parameter="method",
+                             expected="a subclass of scipy.integrate.OdeSolver with engine='interpreted'",
+                             found=f"{method!r} with engine={path!r}")
     if not isinstance(method, str):
         raise ParameterError("method must be a name", parameter="method", expected="str or None", found=repr(method))
     if path == "interpreted":
-        known = method in INTERPRETED_METHODS or method.lower() == "rk4"
-        expected = f"one of {list(INTERPRETED_METHODS)} (scipy.integrate.solve_ivp), or 'rk4'"
+        known = method in INTERPRETED_METHODS
+        expected = f"one of {list(INTERPRETED_METHODS)} (scipy.integrate.solve_ivp)"
     else:
         known = method.lower() in COMPILED_METHODS or method in INTERPRETED_METHODS
-        expected = f"one of {list(COMPILED_METHODS)} (compiled path) or {list(INTERPRETED_METHODS)} (interpreted path)"
+        expected = f"one of {list(COMPILED_METHODS)} (compiled engine) or {list(INTERPRETED_METHODS)} (interpreted engine)"
     if not known:
         close = [m for m in INTERPRETED_METHODS + COMPILED_METHODS if m.lower() == method.lower()]
-        raise ParameterError(f"unknown integration method for path={path!r}", parameter="method", expected=expected,
+        raise ParameterError(f"unknown integration method for engine={path!r}", parameter="method", expected=expected,
                              found=repr(method), hint=f"did you mean {close[0]!r}?" if close else None)

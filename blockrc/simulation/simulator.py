@@ -27,6 +27,7 @@ from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
+from ..deprecation import no_other_keywords, renamed_keywords, required_value
 from ..errors import (
     SimulationTerminated,
     DiagramError,
@@ -144,7 +145,7 @@ class Simulator:
         self.layout = lay = _cached(diagram, ("layout", options.nodes), lambda: Layout(flat, options.nodes))
         self.initial_context = (context or diagram.create_context()).copy()
         self.numeric: NumericSystem = _cached(diagram, ("numeric", options.nodes), lambda: NumericSystem(flat, lay))
-        path = options.path
+        path = options.engine
         if path == "auto":
             path = "compiled" if compiled_available(diagram) else "interpreted"
         if path == "compiled":
@@ -153,7 +154,7 @@ class Simulator:
                 raise SimulationError(
                     "the compiled path needs every continuous block to be symbolic",
                     found=f"non-symbolic: {bad[:5]}",
-                    hint="use path='interpreted' or 'auto'",
+                    hint="use engine='interpreted' or 'auto'",
                 )
             key = ("compiled", options.nodes, options.rtol, options.atol, options.method, options.max_steps, options.jit)
             self.fused: Optional[FusedSystem] = _cached(diagram, ("fused", options.nodes), lambda: FusedSystem(flat, lay))
@@ -205,9 +206,11 @@ class Simulator:
             return self.initial_context.copy()
         return snapshot_context(self.initial_context, self.layout, self._state)
 
-    def advance_to(self, stop_time: float) -> SimulationResult:
-        """Simulate up to ``stop_time`` [s], events at ``stop_time`` included."""
-        stop = check_time(stop_time, "stop_time")
+    def advance_to(self, stop_time_s: Optional[float] = None, **deprecated: Any) -> SimulationResult:
+        """Simulate up to ``stop_time_s`` [s], events at ``stop_time_s`` included (``stop_time=``: deprecated)."""
+        renamed = renamed_keywords("Simulator.advance_to", deprecated, {"stop_time": "stop_time_s"})
+        no_other_keywords("Simulator.advance_to", deprecated)
+        stop = check_time(required_value("Simulator.advance_to", "stop_time_s", stop_time_s, renamed), "stop_time_s")
         if stop < self.time:
             raise SimulationError(
                 "cannot advance backwards in time", expected=f"stop_time >= {self.time!r} s (the current time)",
@@ -216,7 +219,7 @@ class Simulator:
         if self._closed:
             raise SimulationError("the run was closed", hint="start a new Simulator")
         self.check_length(stop)
-        if self.options.method == "rk4":
+        if self.options.whole_run:
             try:
                 with InterruptGuard():
                     return self._advance_unrolled(stop)
@@ -465,12 +468,12 @@ class Simulator:
 
     # ------------------------------------------------------------ whole-run path
     def _advance_unrolled(self, stop: float) -> SimulationResult:
-        """method='rk4': the whole run is one call of a compiled function."""
+        """whole_run=True: the whole run is one call of a compiled function."""
         from .unrolled import raise_if_not_unrollable, unrolled_run
 
         if self._state is not None:
             raise SimulationError(
-                "a method='rk4' run is compiled from its start to its stop time: call advance_to once",
+                "a whole run (whole_run=True) is compiled from its start to its stop time: call advance_to once",
                 found=f"second advance_to({stop!r}) at t = {self._state.t!r}",
                 hint="simulate to the final time in one call, or use method='bdf'",
             )
@@ -766,29 +769,34 @@ def snapshot_context(initial: Context, layout: Layout, st: RunState) -> Context:
 
 def simulate(
     diagram: Diagram,
-    stop_time: float,
+    stop_time_s: Optional[float] = None,
     *,
     context: Optional[Context] = None,
     options: Optional[SimulationOptions] = None,
     **option_values: Any,
 ) -> SimulationResult:
-    """Simulate ``diagram`` from the context's time to ``stop_time``.
+    """Simulate ``diagram`` from the context's time to ``stop_time_s``.
 
     Parameters
     ----------
     diagram : Diagram
         A built diagram.
-    stop_time : float
-        End time [s]; events at ``stop_time`` are processed.
+    stop_time_s : float
+        End time [s]; events at ``stop_time_s`` are processed (``stop_time=`` is
+        its deprecated name).
     context : Context, optional
         Initial values (default: the blocks' defaults at t = 0).
     options : SimulationOptions, optional
-        Options; keyword arguments (``rtol=...``, ``path=...``) override fields.
+        Options; keyword arguments (``rtol=...``, ``engine=...``) override fields.
 
     Returns
     -------
     SimulationResult
     """
+    renamed = renamed_keywords("simulate", option_values, {"stop_time": "stop_time_s", "path": "engine"})
+    stop_time_s = required_value("simulate", "stop_time_s", stop_time_s, renamed)
+    if "engine" in renamed:
+        option_values["engine"] = renamed["engine"]
     base = options if options is not None else SimulationOptions()
     if not isinstance(base, SimulationOptions):
         raise ParameterError("options must be SimulationOptions", found=type(base).__name__)
@@ -798,7 +806,7 @@ def simulate(
         raise ParameterError("unknown simulation option", found=sorted(option_values), hint=str(exc)) from exc
     sim = Simulator(diagram, context, opts)
     try:
-        return sim.advance_to(stop_time)
+        return sim.advance_to(stop_time_s)
     finally:
         sim.close()
 

@@ -25,7 +25,7 @@ hash of what it is built from (:mod:`~blockrc.simulation.run_cache`), so any
 later process or Dask worker with the same diagram loads it without tracing
 and without calling the C compiler.
 
-Select it with ``SimulationOptions(method="rk4", step_s=...)``. The step is
+Select it with ``SimulationOptions(whole_run=True, step_s=...)`` (RK4). The step is
 fixed: accuracy is set by ``step_s`` (the RK4 error scales as ``step_s**4``), not
 by ``rtol``/``atol``. ``record=`` names the signals to compute (default: all).
 """
@@ -297,7 +297,7 @@ def raise_if_not_unrollable(sim: Simulator) -> None:
     if sim.has_events:
         names = [leaf.path for leaf in sim.flat.leaves if leaf.block.witnesses or leaf.block.time_events]
         raise SimulationError(
-            "method='rk4' compiles the whole run ahead of time and cannot place events whose instants depend on values",
+            "the whole run (whole_run=True) is compiled ahead of time and cannot place events whose instants depend on values",
             found=f"blocks with witnesses or time events: {names[:5]}",
             hint="use method='bdf' (CVODES, compiled) or the interpreted path",
         )
@@ -305,13 +305,13 @@ def raise_if_not_unrollable(sim: Simulator) -> None:
     moded = [leaf.path for leaf in sim.flat.leaves if not leaf.is_periodic and leaf.block.initial_discrete_state.size]
     if moded:
         raise SimulationError(
-            "method='rk4' compiles the whole run and cannot carry the discrete state of continuous blocks",
+            "the whole run (whole_run=True) is compiled and cannot carry the discrete state of continuous blocks",
             found=f"continuous blocks with discrete state: {moded[:5]}", hint="use method='bdf' (CVODES, compiled)",
         )
     bad = [leaf.path for leaf in sim.flat.leaves if not leaf.block.symbolic]
     if bad:
         raise SimulationError(
-            "method='rk4' compiles the whole run and needs every block to be symbolic",
+            "the whole run (whole_run=True) is compiled and needs every block to be symbolic",
             found=f"non-symbolic blocks: {bad[:5]}", hint="use method='bdf' (CVODES) or the interpreted path",
         )
 

@@ -23,6 +23,7 @@ from typing import Any, Hashable, Optional, Sequence, Union
 import numpy as np
 
 from ..model_file import ModelFile, load_model, parse_model_options
+from ..deprecation import no_other_keywords, renamed_keywords, required_value
 from ..errors import ParameterError
 from ..framework.context import Context
 from ..simulation import SimulationOptions, SimulationResult
@@ -87,8 +88,9 @@ class ModelFileTarget(SweepTarget):
     metrics : sequence of Metric or str, optional
         What to measure; default ``final:`` of the model's ``SIGNALS``, else of its
         exported outputs.
-    stop_time : float, optional
-        End time [s]; default the model's ``STOP_TIME``, else 10.
+    stop_time_s : float, optional
+        End time [s]; default the model's ``STOP_TIME``, else 10 (``stop_time=``
+        is its deprecated name).
     fixed_options : dict, optional
         Build options of every cell (already converted, e.g. from the command line).
     options : SimulationOptions, optional
@@ -97,14 +99,17 @@ class ModelFileTarget(SweepTarget):
 
     def __init__(
         self, path: Union[str, Path], metrics: Optional[Sequence[Union[Metric, str]]] = None,
-        stop_time: Optional[float] = None, fixed_options: Optional[dict[str, Any]] = None,
-        options: Optional[SimulationOptions] = None,
+        stop_time_s: Optional[float] = None, fixed_options: Optional[dict[str, Any]] = None,
+        options: Optional[SimulationOptions] = None, **deprecated: Any,
     ) -> None:
+        renamed = renamed_keywords("ModelFileTarget", deprecated, {"stop_time": "stop_time_s"})
+        no_other_keywords("ModelFileTarget", deprecated)
+        stop_time_s = required_value("ModelFileTarget", "stop_time_s", stop_time_s, renamed)
         self.path = str(Path(path).resolve())
         model = _model(self.path)
-        self.stop_time_s = float(stop_time if stop_time is not None else (model.stop_time or 10.0))
+        self.stop_time_s = float(stop_time_s if stop_time_s is not None else (model.stop_time or 10.0))
         if not self.stop_time_s > 0:
-            raise ParameterError("the stop time must be positive", parameter="stop_time", found=self.stop_time_s)
+            raise ParameterError("the stop time must be positive", parameter="stop_time_s", found=self.stop_time_s)
         self.fixed_options = dict(fixed_options or {})
         self.options = options or SimulationOptions()
         if metrics:

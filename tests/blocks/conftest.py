@@ -35,8 +35,8 @@ def run_both_paths(
     the compiled result.
     """
     opts = {**TIGHT, **options}
-    compiled = simulate(diagram, stop_time, path="compiled", context=context, **opts)
-    interpreted = simulate(diagram, stop_time, path="interpreted", context=context, **opts)
+    compiled = simulate(diagram, stop_time, engine="compiled", context=context, **opts)
+    interpreted = simulate(diagram, stop_time, engine="interpreted", context=context, **opts)
     assert compiled.engine == "compiled" and interpreted.engine == "interpreted"
     assert np.array_equal(compiled.time, interpreted.time), "the paths recorded different time grids"
     for name in names if names is not None else [s.name for s in diagram.flat.signals]:

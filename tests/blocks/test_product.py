@@ -42,7 +42,7 @@ def test_division_by_zero_names_the_block(path):
     b.connect(one.output("y"), p.input("u0"))
     b.connect(clock.output("y"), p.input("u1"))
     with pytest.raises(NonFiniteValueError, match=r"(?s)not finite.*ratio"):
-        simulate(b.build(), 1.0, path=path)
+        simulate(b.build(), 1.0, engine=path)
 
 
 @pytest.mark.parametrize(

@@ -37,7 +37,7 @@ def test_continuous_python_function_runs_interpreted_and_matches_the_closed_form
     # the same map written symbolically, on the compiled path, agrees to 1e-9
     u, k = ca.SX.sym("u"), ca.SX.sym("k")
     symbolic = squared_sine(CasadiBlock("f", k * u**2, inputs=u, parameters={"k": (k, 3.0)}))
-    rc = simulate(symbolic, 2.0, path="compiled", **TIGHT)
+    rc = simulate(symbolic, 2.0, engine="compiled", **TIGHT)
     assert np.array_equal(rc.time, r.time)
     assert np.max(np.abs(rc["i.y"] - r["i.y"])) < 1e-9 and np.max(np.abs(rc["f.y"] - r["f.y"])) < 1e-9
 
@@ -135,7 +135,7 @@ def test_periodic_python_function_is_a_nonlinear_sampler_on_both_paths():
     assert np.max(np.abs(at_hits(r, "plant.y", T, n) - y_ref)) < 1e-10
     # Python ran only at the hits (and once before the first, S4), on both paths
     calls.clear()
-    simulate(d, (n - 1) * T, path="compiled")
+    simulate(d, (n - 1) * T, engine="compiled")
     assert n <= len(calls) <= n + 1 and set(np.round(calls, 12)) <= set(np.round(tk, 12))
 
 
@@ -167,7 +167,7 @@ def test_function_gets_copies_of_its_inputs():
 
 def test_the_compiled_path_refuses_a_continuous_python_function():
     with pytest.raises(SimulationError, match=r"(?s)compiled path needs every continuous block to be symbolic.*top/f"):
-        simulate(squared_sine(PythonFunction("f", lambda t, u: u)), 1.0, path="compiled")
+        simulate(squared_sine(PythonFunction("f", lambda t, u: u)), 1.0, engine="compiled")
 
 
 # ---------------------------------------------------------------- errors during the run

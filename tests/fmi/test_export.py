@@ -60,7 +60,7 @@ def test_fmpy_validate_and_fmu_manipulation_toolbox_are_clean(exported_fmus: dic
 def test_arm_fmu_matches_native_arm_under_the_same_torque(exported_fmus: dict[str, Path], name: str) -> None:
     model = recipe(name)
     kind, version = name.split("_")[1], int(name[-1])
-    spec = ValidationSpec(stop_time=2.0, step_size=0.01, me_tolerance=1e-8, cs_tolerance=1e-8)
+    spec = ValidationSpec(stop_time_s=2.0, step_size_s=0.01, me_tolerance=1e-8, cs_tolerance=1e-8)
     checks = validate_export(exported_fmus[name], model.build({}), version, kind, spec, SimulationOptions())
     assert checks["fmpy_validate"] == "no problems"
     assert checks["max_scaled_error"] <= 1e-8
@@ -325,13 +325,13 @@ def test_rk4_option_and_multirate_model_exchange_with_time_events(tmp_path: Path
     arm = recipe("arm_cs_fmi2")
     report = export_fmu(arm.build({}), tmp_path / "arm_rk4.fmu", 2, "cs",
                         solver=SolverSettings("rk4", fixed_step_s=1e-3),
-                        validation=ValidationSpec(stop_time=1.0, step_size=0.01, cs_tolerance=1e-8),
-                        **{k: v for k, v in arm.module.FMU_EXPORT.items() if k not in ("stop_time", "step_size")})
+                        validation=ValidationSpec(stop_time_s=1.0, step_size_s=0.01, cs_tolerance=1e-8),
+                        **{k: v for k, v in arm.module.FMU_EXPORT.items() if k not in ("stop_time_s", "step_size_s")})
     assert report.checks["max_scaled_error"] <= 1e-8
     md = read_model_description(str(tmp_path / "arm_rk4.fmu"))
     assert md.coSimulation.maxOutputDerivativeOrder == 1 and md.coSimulation.canInterpolateInputs
     demo = load_model(Path(__file__).resolve().parents[2] / "models" / "demo_multirate.py")
-    report = export_fmu(demo.build({}), tmp_path / "demo_me.fmu", 3, "me", stop_time=1.0, step_size=0.01)
+    report = export_fmu(demo.build({}), tmp_path / "demo_me.fmu", 3, "me", stop_time_s=1.0, step_size_s=0.01)
     assert report.rate_sets == 3  # control alone, monitor alone, both (at 0.3 s, 0.8 s, ...)
     assert report.checks["max_scaled_error"] <= 1e-8
 
@@ -401,8 +401,8 @@ def test_an_output_path_that_cannot_be_the_fmu_is_refused_before_export(tmp_path
 @pytest.mark.parametrize("argument, value", [
     ("fmi_version", "2"), ("fmi_version", True), ("fmi_version", np.array([2, 3])), ("fmi_type", ["me"]),
     ("parameters", "arm.J"), ("parameters", [1]), ("units", ["N.m"]), ("units", {"tau": 1}), ("solver", "rk4"),
-    ("options", {"nodes": 5}), ("output_derivatives", "yes"), ("description", 7), ("stop_time", -1.0),
-    ("stop_time", float("nan")), ("step_size", 0), ("step_size", "0.01"), ("validate", 1), ("validation", 1.0),
+    ("options", {"nodes": 5}), ("output_derivatives", "yes"), ("description", 7), ("stop_time_s", -1.0),
+    ("stop_time_s", float("nan")), ("step_size_s", 0), ("step_size_s", "0.01"), ("validate", 1), ("validation", 1.0),
     ("model_name", ""), ("model_name", 3),
 ])
 def test_a_bad_argument_is_named_before_anything_is_generated(tmp_path: Path, argument: str, value: object) -> None:

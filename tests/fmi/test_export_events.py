@@ -55,7 +55,7 @@ def demo_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Path]:
     paths = {}
     for version in (2, 3):
         paths[version] = out / f"demo_me_fmi{version}.fmu"
-        report = export_fmu(_demo(), paths[version], version, "me", stop_time=STOP_S, step_size=0.01)
+        report = export_fmu(_demo(), paths[version], version, "me", stop_time_s=STOP_S, step_size_s=0.01)
         assert report.checks["max_scaled_error"] <= 1e-8
     return paths
 
@@ -184,8 +184,8 @@ def test_sampled_input_inside_the_loop_matches_native_in_fmpy(tmp_path: Path) ->
     CVODES run equals blockrc's, also at the jumps of u."""
     diagram = _sampled_input_loop()
     path = tmp_path / "sampled_loop.fmu"
-    spec = ValidationSpec(stop_time=2.0, step_size=0.01, amplitude=0.8)
-    report = export_fmu(diagram, path, 2, "me", validation=spec, stop_time=2.0, step_size=0.01)
+    spec = ValidationSpec(stop_time_s=2.0, step_size_s=0.01, amplitude=0.8)
+    report = export_fmu(diagram, path, 2, "me", validation=spec, stop_time_s=2.0, step_size_s=0.01)
     assert report.checks["max_scaled_error"] <= 1e-8
     r = np.array([(0.0, 1.0), (0.7, 1.0), (0.7, -0.5), (2.0, -0.5)], dtype=[("time", float), ("r", float)])
     res = fmpy.simulate_fmu(str(path), stop_time=2.0, output_interval=0.05, input=r, relative_tolerance=1e-12)

@@ -42,7 +42,7 @@ def main(path, log):
         lg = b.add(Logged("logged", log))
         b.connect(z.output("y"), lg.input("u"))
     d = b.build()
-    options = dict(method="rk4", step_s=1e-3, jit=False) if path == "rk4" else dict(path=path)
+    options = dict(whole_run=True, step_s=1e-3, jit=False) if path == "rk4" else dict(engine=path)
     stop = 150.0 if path == "rk4" else 500.0
     if path == "rk4":
         simulate(d, stop, **options)  # trace once, so the interrupted run is the run itself

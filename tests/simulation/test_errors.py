@@ -39,7 +39,7 @@ def nan_diagram(symbolic=True):
 @pytest.mark.parametrize("path", ["compiled", "interpreted"])
 def test_nan_from_a_block_names_the_block_and_time(path):
     with pytest.raises(NonFiniteValueError, match=r"(?s)not finite.*block: nan/root.*port: y.*time: 0\.[5-9]") as info:
-        simulate(nan_diagram(), 2.0, path=path, max_interval_s=0.1)
+        simulate(nan_diagram(), 2.0, engine=path, max_interval_s=0.1)
     partial = info.value.partial_result
     assert partial is not None and 0.4 - 1e-12 <= partial.time[-1] <= 0.5 + 1e-12
     assert np.all(np.isfinite(partial["root.y"]))
@@ -57,14 +57,14 @@ def test_solver_failure_names_the_time_and_a_remedy(path):
     b = DiagramBuilder("esc")
     b.add(Blowup("x"))
     with pytest.raises((SolverError, NonFiniteValueError), match=r"(?s)time: .*(0\.9|1\.0)") as info:
-        simulate(b.build(), 2.0, path=path, max_interval_s=0.1)
+        simulate(b.build(), 2.0, engine=path, max_interval_s=0.1)
     if isinstance(info.value, SolverError):
         assert "hint:" in str(info.value)
     assert info.value.partial_result.time[-1] >= 0.9 - 1e-12
 
 
 def test_bad_options_are_named():
-    with pytest.raises(ParameterError, match="unknown simulation path"):
-        simulate(nan_diagram(), 1.0, path="fast")
+    with pytest.raises(ParameterError, match="unknown simulation engine"):
+        simulate(nan_diagram(), 1.0, engine="fast")
     with pytest.raises(ParameterError, match="tolerances must be positive"):
         simulate(nan_diagram(), 1.0, rtol=0)

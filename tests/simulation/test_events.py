@@ -60,7 +60,7 @@ class CountingBall(LeafBlock):
 
 @pytest.mark.parametrize("path", PATHS)
 def test_bouncing_ball_first_ten_impacts_equal_the_closed_form(path):
-    r = simulate(bouncing_ball.build(rest_speed=0.0), 3.7, path=path, **TIGHT)
+    r = simulate(bouncing_ball.build(rest_speed=0.0), 3.7, engine=path, **TIGHT)
     impacts = state_events(r, "impact")
     assert len(impacts) >= 10
     assert np.max(np.abs(impacts[:10] - impact_times(10))) < 1e-9
@@ -75,7 +75,7 @@ def test_compiled_events_call_no_python_per_integrator_step():
     ball = b.add(CountingBall("ball"))
     b.export_output(ball.output("h"), "h")
     d = b.build()
-    sim = Simulator(d, options=SimulationOptions(path="compiled", **TIGHT))
+    sim = Simulator(d, options=SimulationOptions(engine="compiled", **TIGHT))
     sim.advance_to(0.3)  # builds the fused functions: the callbacks are traced here
     traced = CountingBall.calls
     sim.advance_to(3.0)
@@ -86,7 +86,7 @@ def test_compiled_events_call_no_python_per_integrator_step():
 
 @pytest.mark.parametrize("path", PATHS)
 def test_ball_comes_to_rest_below_the_rest_speed(path):
-    r = simulate(bouncing_ball.build(rest_speed=0.5), 6.0, path=path)
+    r = simulate(bouncing_ball.build(rest_speed=0.5), 6.0, engine=path)
     impacts = state_events(r)
     # rests at the first impact whose rebound e |v| is below 0.5 m/s
     v = np.sqrt(2 * G * H0) * E ** np.arange(20)
@@ -100,7 +100,7 @@ def test_ball_comes_to_rest_below_the_rest_speed(path):
 @pytest.mark.parametrize("path", PATHS)
 def test_zeno_ball_ends_with_a_named_error_at_the_accumulation_point(path):
     with pytest.raises(ZenoError, match=r"(?s)accumulate.*time: 4\.06") as info:
-        simulate(bouncing_ball.build(rest_speed=0.0), 10.0, path=path)
+        simulate(bouncing_ball.build(rest_speed=0.0), 10.0, engine=path)
     t_inf = impact_times(1)[0] + 2 * np.sqrt(2 * G * H0) / G * E / (1 - E)
     assert abs(info.value.partial_result.time[-1] - t_inf) < 1e-3
     assert len(state_events(info.value.partial_result)) > 20
@@ -109,7 +109,7 @@ def test_zeno_ball_ends_with_a_named_error_at_the_accumulation_point(path):
 @pytest.mark.parametrize("path", PATHS)
 def test_relay_oscillator_switches_at_the_closed_form(path):
     tau, h = 0.5, 0.2
-    r = simulate(relay_oscillator.build(tau, h), 2.0, path=path, **TIGHT)
+    r = simulate(relay_oscillator.build(tau, h), 2.0, engine=path, **TIGHT)
     first = -tau * np.log(1 - h)
     half = tau * np.log((1 + h) / (1 - h))
     switches = state_events(r)
@@ -134,7 +134,7 @@ def test_limited_integrator_corners_equal_the_closed_form(path):
     # negative at pi, then x = 0.5 - cos t down to -0.2 at 2 pi - acos(0.7), held until 2 pi, then
     # x = 0.8 - cos t up to 1.5 again at 2 pi + acos(-0.7)
     d = sine_into(Integrator("x", 0.0, lower=-0.2, upper=1.5))
-    r = simulate(d, 9.0, path=path, **TIGHT)
+    r = simulate(d, 9.0, engine=path, **TIGHT)
     got = [(e.name, float(e)) for e in r.events if e.kind == "state"]
     expected = [("upper", 2 * np.pi / 3), ("release_upper", np.pi), ("lower", 2 * np.pi - np.arccos(0.7)),
                 ("release_lower", 2 * np.pi), ("upper", 2 * np.pi + np.arccos(-0.7))]
@@ -150,14 +150,14 @@ def test_limited_integrator_corners_equal_the_closed_form(path):
 @pytest.mark.parametrize("path", PATHS)
 def test_saturation_and_dead_zone_corners_are_located(path):
     d = sine_into(Saturation("sat", -0.5, 0.5))
-    r = simulate(d, 4.0, path=path, **TIGHT)
+    r = simulate(d, 4.0, engine=path, **TIGHT)
     corners = state_events(r)
     expected = np.sort(np.concatenate([np.arcsin(0.5) + np.array([0, 2 * np.pi / 3]),
                                        np.pi + np.arcsin(0.5) + np.array([0, 2 * np.pi / 3])]))
     expected = expected[expected < 4.0]
     assert len(corners) == len(expected) and np.max(np.abs(corners - expected)) < 1e-9
     d = sine_into(DeadZone("dz", -0.25, 0.25))
-    r = simulate(d, 1.0, path=path, **TIGHT)
+    r = simulate(d, 1.0, engine=path, **TIGHT)
     assert abs(state_events(r)[0] - np.arcsin(0.25)) < 1e-9
 
 
@@ -171,7 +171,7 @@ def test_reset_integrator_and_hit_crossing(path):
     b.connect(one.output("y"), i.input("u"))
     b.connect(s.output("y"), i.input("reset"))
     b.connect(s.output("y"), hc.input("u"))
-    r = simulate(b.build(), 2.2, path=path, **TIGHT)
+    r = simulate(b.build(), 2.2, engine=path, **TIGHT)
     resets = state_events(r, "reset")
     assert np.max(np.abs(resets - [1.0, 2.0])) < 1e-9  # sin(2 pi t) rises through 0 at t = 1, 2
     assert abs(r.sample("i.y", [2.2])[0, 0] - 0.2) < 1e-9
@@ -190,7 +190,7 @@ def test_sign_chattering_ends_in_zeno_error(path):
     b.connect(sg.output("y"), neg.input("u"))
     b.connect(neg.output("y"), x.input("u"))
     with pytest.raises(ZenoError, match=r"(?s)time: 1\.0") as info:
-        simulate(b.build(), 3.0, path=path)
+        simulate(b.build(), 3.0, engine=path)
     assert abs(info.value.partial_result.time[-1] - 1.0) < 1e-6
 
 
@@ -200,7 +200,7 @@ def test_pulse_train_edges_land_exactly(path):
     p = b.add(PulseTrain("p", 0.3, 0.1, 2.0, delay_s=0.05))
     i = b.add(Integrator("i"))
     b.connect(p.output("y"), i.input("u"))
-    r = simulate(b.build(), 1.0, path=path, **TIGHT)
+    r = simulate(b.build(), 1.0, engine=path, **TIGHT)
     edges = [float(e) for e in r.events if e.kind == "time"]
     expected = [0.05 + (n // 2) * 0.3 + (n % 2) * 0.1 for n in range(7)]
     assert edges == expected
@@ -224,4 +224,4 @@ def test_rk4_whole_run_refuses_events_clearly():
     from blockrc.errors import SimulationError
 
     with pytest.raises(SimulationError, match=r"(?s)cannot place events.*bouncing_ball/ball"):
-        simulate(bouncing_ball.build(), 1.0, method="rk4", step_s=1e-3)
+        simulate(bouncing_ball.build(), 1.0, whole_run=True, step_s=1e-3)

@@ -27,8 +27,8 @@ def sampled_pendulum(symbolic=True):
 
 def test_paths_agree_on_a_sampled_nonlinear_loop():
     d = sampled_pendulum()
-    rc = simulate(d, 3.0, path="compiled", **TIGHT)
-    ri = simulate(d, 3.0, path="interpreted", **TIGHT)
+    rc = simulate(d, 3.0, engine="compiled", **TIGHT)
+    ri = simulate(d, 3.0, engine="interpreted", **TIGHT)
     assert rc.engine == "compiled" and ri.engine == "interpreted"
     assert np.array_equal(rc.time, ri.time)
     for name in ("pend.theta", "sampler.y", "delay.y"):
@@ -45,8 +45,8 @@ def test_paths_agree_on_a_linear_chain():
     b.connect(i2.output("y"), g.input("u"))
     b.connect(g.output("y"), i2.input("u"))
     d = b.build()
-    rc = simulate(d, 2.0, path="compiled", **TIGHT)
-    ri = simulate(d, 2.0, path="interpreted", **TIGHT)
+    rc = simulate(d, 2.0, engine="compiled", **TIGHT)
+    ri = simulate(d, 2.0, engine="interpreted", **TIGHT)
     assert np.max(np.abs(rc["i2.y"] - ri["i2.y"])) < 1e-9
     assert np.max(np.abs(rc["i1.y"][-1] - [2.0, -1.0])) < 1e-12
 
@@ -56,12 +56,12 @@ def test_auto_path_picks_interpreted_for_python_blocks():
     r = simulate(d, 0.5)
     assert r.engine == "interpreted"
     with pytest.raises(SimulationError, match=r"(?s)compiled path needs every continuous block to be symbolic.*loop/pend"):
-        simulate(d, 0.5, path="compiled")
+        simulate(d, 0.5, engine="compiled")
 
 
 def test_compiled_path_calls_no_python_per_integrator_step():
     d = sampled_pendulum()
-    opts = SimulationOptions(path="compiled", rtol=1e-10, atol=1e-12)
+    opts = SimulationOptions(engine="compiled", rtol=1e-10, atol=1e-12)
     sim = Simulator(d, options=opts)
     sim.advance_to(0.0)  # builds the fused function: the callbacks are traced here
     traced = Pendulum.calls
@@ -70,7 +70,7 @@ def test_compiled_path_calls_no_python_per_integrator_step():
     assert steps > 5  # CVODES took many steps in the last interval alone
     assert Pendulum.calls == traced  # and the Python callback was never called
     # a Python (non-symbolic) block on the interpreted path, by contrast, runs at every RHS evaluation
-    sim_i = Simulator(sampled_pendulum(symbolic=False), options=opts.with_(path="interpreted"))
+    sim_i = Simulator(sampled_pendulum(symbolic=False), options=opts.with_(engine="interpreted"))
     before = Pendulum.calls
     sim_i.advance_to(0.2)
     assert Pendulum.calls - before > 50
@@ -99,6 +99,6 @@ def test_two_contexts_interleaved_equal_runs_alone():
 
 def test_jit_compiled_c_gives_the_same_numbers():
     d = sampled_pendulum()
-    r0 = simulate(d, 1.0, path="compiled", **TIGHT)
-    r1 = simulate(d, 1.0, path="compiled", jit=True, **TIGHT)
+    r0 = simulate(d, 1.0, engine="compiled", **TIGHT)
+    r1 = simulate(d, 1.0, engine="compiled", jit=True, **TIGHT)
     assert np.max(np.abs(r0["pend.theta"] - r1["pend.theta"])) < 1e-12

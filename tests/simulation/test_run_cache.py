@@ -20,7 +20,7 @@ from blockrc.simulation.unrolled import _Tracer
 from test_paths import sampled_pendulum
 
 REPO = Path(__file__).resolve().parents[2]
-RK4 = dict(method="rk4", step_s=2e-3)
+RK4 = dict(whole_run=True, step_s=2e-3)
 
 #: A script run in fresh processes: one rk4 + jit run of a delayed loop, then the cache counters.
 SCRIPT = textwrap.dedent("""
@@ -38,7 +38,7 @@ SCRIPT = textwrap.dedent("""
     b.connect(dly.output("y"), k.input("u"))
     b.connect(k.output("y"), lag.input("u"))
     b.export_output(lag.output("y"), "y")
-    r = simulate(b.build(), 3.0, method="rk4", step_s=1e-3, jit=True, record=["y"])
+    r = simulate(b.build(), 3.0, whole_run=True, step_s=1e-3, jit=True, record=["y"])
     print(json.dumps({"counters": cache.counters(), "y": r["y"][:, 0].tolist()}))
 """)
 

@@ -1,4 +1,4 @@
-"""method='rk4': the whole run as one compiled function, against CVODES."""
+"""whole_run=True: the whole run as one compiled function (RK4), against CVODES."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ from blockrc.errors import ParameterError, SimulationError
 
 from test_paths import sampled_pendulum
 
-RK4 = dict(method="rk4", step_s=2e-3)
+RK4 = dict(whole_run=True, step_s=2e-3)
 
 
 def test_unrolled_run_equals_cvodes_to_the_step_error_with_the_same_record():
@@ -22,7 +22,7 @@ def test_unrolled_run_equals_cvodes_to_the_step_error_with_the_same_record():
     t = np.linspace(0.0, 3.0, 301)  # dense output between the recorded points
     assert np.max(np.abs(r.sample("pend.theta", t) - ref.sample("pend.theta", t))) < 1e-8
     fine = np.max(np.abs(r["pend.theta"] - ref["pend.theta"]))
-    coarse = simulate(d, 3.0, method="rk4", step_s=1.0)  # one step between recorded nodes
+    coarse = simulate(d, 3.0, whole_run=True, step_s=1.0)  # one step between recorded nodes
     assert np.max(np.abs(coarse["pend.theta"] - ref["pend.theta"])) > 10 * fine  # the step sets the accuracy
 
 
@@ -49,11 +49,11 @@ def test_unrolled_batch_is_one_mapped_call_and_equals_single_runs():
 
 
 def test_unrolled_run_errors():
-    with pytest.raises(ParameterError, match="method='rk4' needs a positive step"):
-        SimulationOptions(method="rk4")
+    with pytest.raises(ParameterError, match="needs a positive step"):
+        SimulationOptions(whole_run=True)
     sim = Simulator(sampled_pendulum(), options=SimulationOptions(**RK4))
     sim.advance_to(0.5)
     with pytest.raises(SimulationError, match="call advance_to once"):
         sim.advance_to(1.0)
     with pytest.raises(SimulationError, match="needs every (continuous )?block to be symbolic"):
-        simulate(sampled_pendulum(symbolic=False), 0.5, path="compiled", **RK4)
+        simulate(sampled_pendulum(symbolic=False), 0.5, engine="compiled", **RK4)

@@ -7,17 +7,12 @@ from blockrc.paper import PaperCase
 from blockrc.paper import PaperTarget
 from blockrc.sweep import ModelFileTarget
 from blockrc.sweep import batch as sweep_batch
-from blockrc.sweep.batch import batch_function, simulate_contexts
-
-requires_batch = pytest.mark.xfail(
-    batch_function() is None, reason="simulate_batch not yet available", strict=False,
-)
+from blockrc.sweep.batch import simulate_contexts
 
 
 def _spy_on_batch(monkeypatch):
     """Count the calls of the real simulate_batch (it still does the work)."""
-    real = batch_function()
-    assert real is not None, "blockrc.simulation.simulate_batch does not exist"
+    real = sweep_batch.simulation.simulate_batch
     calls = []
 
     def counting(*args, **kwargs):
@@ -35,7 +30,6 @@ def _compare(results_batch, results_single, names):
             np.testing.assert_allclose(rb[name], rs[name], rtol=0, atol=1e-12)
 
 
-@requires_batch
 def test_paper_group_batched_equals_single(monkeypatch):
     calls = _spy_on_batch(monkeypatch)
     target = PaperTarget(PaperCase.from_file().with_(cycles=2))
@@ -55,7 +49,6 @@ def test_paper_group_batched_equals_single(monkeypatch):
     assert len({float(r["q"][-1, 0]) for r in batched}) == 3  # the contexts really differ
 
 
-@requires_batch
 def test_model_group_batched_equals_single_and_analytic(monkeypatch, cheap_model):
     calls = _spy_on_batch(monkeypatch)
     target = ModelFileTarget(cheap_model, ["final:y", "max_abs:gain.y"])

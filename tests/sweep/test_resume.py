@@ -9,7 +9,7 @@ from blockrc.sweep.store import CellOutcome
 
 def test_open_for_checks_the_target_and_the_resume_flag(tmp_path, cheap_model):
     target = ModelFileTarget(cheap_model)
-    other = ModelFileTarget(cheap_model, stop_time=2.0)
+    other = ModelFileTarget(cheap_model, stop_time_s=2.0)
     with ResultStore(tmp_path / "s.sqlite") as store:
         assert open_for(store, target, resume=False) == set()
         store.write([CellOutcome(cell_key({"gain.K": 1}), {"gain.K": 1}, {"final:y": 0.8}, None, 0.0, "w")])

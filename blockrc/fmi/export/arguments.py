@@ -49,7 +49,7 @@ def output_path(path: Any) -> Path:
 
 def check_export_arguments(
     diagram: Any, fmi_version: Any, fmi_type: Any, model_name: Any, parameters: Any, units: Any, solver: Any,
-    options: Any, output_derivatives: Any, description: Any, stop_time: Any, step_size: Any, validate: Any,
+    options: Any, output_derivatives: Any, description: Any, stop_time_s: Any, step_size_s: Any, validate: Any,
     validation: Any,
 ) -> None:
     """Raise a ParameterError for the first argument of ``export_fmu`` (other than ``path``) that is wrong."""
@@ -80,8 +80,8 @@ def check_export_arguments(
     _flag(output_derivatives, "output_derivatives")
     if not isinstance(description, str):
         raise ParameterError("the description must be a str", parameter="description", found=repr(description)[:80])
-    _positive(stop_time, "stop_time")
-    _positive(step_size, "step_size")
+    _positive(stop_time_s, "stop_time_s")
+    _positive(step_size_s, "step_size_s")
     _flag(validate, "validate")
     _instance(validation, ValidationSpec, "validation")
 

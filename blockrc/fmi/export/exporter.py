@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence, Union
 
+from ...deprecation import no_other_keywords, renamed_keywords
 from ...errors import FmuError, ParameterError
 from ...framework import names
 from ...framework.diagram import Diagram
@@ -81,10 +82,11 @@ def export_fmu(
     options: Optional[SimulationOptions] = None,
     output_derivatives: bool = False,
     description: str = "",
-    stop_time: float = 1.0,
-    step_size: float = 1e-2,
+    stop_time_s: float = 1.0,
+    step_size_s: float = 1e-2,
     validate: bool = True,
     validation: Optional[ValidationSpec] = None,
+    **deprecated: Any,
 ) -> ExportReport:
     """Export a diagram as an FMU, checked before it is written.
 
@@ -128,14 +130,15 @@ def export_fmu(
         ``fmi2GetRealOutputDerivatives`` / ``fmi3GetOutputDerivatives``).
     description : str
         Model description text.
-    stop_time, step_size : float
-        The DefaultExperiment.
+    stop_time_s, step_size_s : float
+        The DefaultExperiment [s] (``stop_time=`` and ``step_size=`` are their
+        deprecated names).
     validate : bool
         Run the checks of :func:`blockrc.fmi.export.validation.validate_export`
         before writing (FMPy validation, a run through FMPy, comparison with
         blockrc). Default True.
     validation : ValidationSpec, optional
-        What the comparison runs (default: from ``stop_time`` / ``step_size``).
+        What the comparison runs (default: from ``stop_time_s`` / ``step_size_s``).
 
     Returns
     -------
@@ -151,8 +154,12 @@ def export_fmu(
         If the diagram cannot be exported, gcc fails, or a check fails (the FMU
         is then not written).
     """
+    renamed = renamed_keywords("export_fmu", deprecated, {"stop_time": "stop_time_s", "step_size": "step_size_s"})
+    no_other_keywords("export_fmu", deprecated)
+    stop_time_s = renamed.get("stop_time_s", stop_time_s)
+    step_size_s = renamed.get("step_size_s", step_size_s)
     check_export_arguments(diagram, fmi_version, fmi_type, model_name, parameters, units, solver, options,
-                           output_derivatives, description, stop_time, step_size, validate, validation)
+                           output_derivatives, description, stop_time_s, step_size_s, validate, validation)
     path = output_path(path)
     if quantities is not None and not isinstance(quantities, Mapping):
         raise ParameterError("quantities must map port names to quantities", parameter="quantities",
@@ -193,7 +200,7 @@ def export_fmu(
                    output_derivatives, interfaces)
     deps = dependencies(fused, layout, variables, with_states)
     info = DescriptionInfo(name, identifier, token, fmi_version, interfaces,
-                           description or f"{diagram.name} (blockrc)", stop_time, step_size, solver.rtol,
+                           description or f"{diagram.name} (blockrc)", stop_time_s, step_size_s, solver.rtol,
                            output_derivatives, layout.nx)
     with tempfile.TemporaryDirectory(prefix="blockrc_fmu_") as tmp:
         root = Path(tmp) / "fmu"
@@ -205,7 +212,7 @@ def export_fmu(
         zip_tree(root, candidate)
         checks: dict[str, object] = {}
         if validate:
-            spec = validation if validation is not None else ValidationSpec(stop_time=stop_time, step_size=step_size)
+            spec = validation if validation is not None else ValidationSpec(stop_time_s=stop_time_s, step_size_s=step_size_s)
             for kind in interfaces:
                 found = validate_export(candidate, diagram, fmi_version, kind, spec, options,
                                         held_outputs=_held_outputs(fused, layout),

@@ -7,7 +7,7 @@
    inputs: a staircase ``u_j(t) = amplitude * sin(0.9 k + 1.7 j)`` on
    ``[k T_u, (k + 1) T_u)`` for input element j. Model Exchange runs under
    FMPy's CVODES at ``relative_tolerance=1e-12`` (error bound ``me_tolerance``);
-   Co-Simulation is stepped by FMPy's FMU classes at ``step_size`` with the
+   Co-Simulation is stepped by FMPy's FMU classes at ``step_size_s`` with the
    inputs set at every communication point (bound ``cs_tolerance``, the embedded
    solver's accuracy). Errors are relative to ``max(1, max |y|)``.
 4. Co-Simulation: the FMU state saved mid-run and restored reproduces the same
@@ -25,45 +25,77 @@ from typing import Any, Optional
 import numpy as np
 
 from ...blocks import SequenceSource
+from ...deprecation import no_other_keywords, renamed_keywords, warn_deprecated
 from ...errors import FmuError
 from ...framework.diagram import Diagram, DiagramBuilder
 from ...simulation.options import SimulationOptions
 from ...simulation.simulator import simulate
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ValidationSpec:
     """What the comparison with blockrc runs.
 
     Parameters
     ----------
-    stop_time : float
+    stop_time_s : float
         Length of the comparison run [s].
-    step_size : float
+    step_size_s : float
         Output interval (ME) and communication step (CS) [s].
-    input_period : float, optional
-        Hold time of the staircase inputs [s]; default ``10 * step_size``.
+    input_period_s : float, optional
+        Hold time of the staircase inputs [s]; default ``10 * step_size_s``.
     amplitude : float
         Amplitude of the staircase inputs.
     me_tolerance, cs_tolerance : float
         Bounds of the scaled output error.
+
+    The names without ``_s`` (``stop_time``, ``step_size``, ``input_period``) are
+    deprecated: they still work for one release, with a ``DeprecationWarning``.
     """
 
-    stop_time: float = 1.0
-    step_size: float = 1e-2
-    input_period: Optional[float] = None
+    stop_time_s: float = 1.0
+    step_size_s: float = 1e-2
+    input_period_s: Optional[float] = None
     amplitude: float = 1.0
     me_tolerance: float = 1e-8
     cs_tolerance: float = 1e-7
 
+    def __init__(
+        self, stop_time_s: float = 1.0, step_size_s: float = 1e-2, input_period_s: Optional[float] = None,
+        amplitude: float = 1.0, me_tolerance: float = 1e-8, cs_tolerance: float = 1e-7, **deprecated: Any,
+    ) -> None:
+        renamed = renamed_keywords("ValidationSpec", deprecated, _RENAMED)
+        no_other_keywords("ValidationSpec", deprecated)
+        values = dict(stop_time_s=stop_time_s, step_size_s=step_size_s, input_period_s=input_period_s,
+                      amplitude=amplitude, me_tolerance=me_tolerance, cs_tolerance=cs_tolerance)
+        values.update(renamed)
+        for name, value in values.items():
+            object.__setattr__(self, name, value)
+
     @property
     def hold(self) -> float:
-        return self.input_period if self.input_period is not None else 10 * self.step_size
+        return self.input_period_s if self.input_period_s is not None else 10 * self.step_size_s
+
+    @property
+    def stop_time(self) -> float:
+        """Deprecated name of :attr:`stop_time_s`."""
+        warn_deprecated("ValidationSpec.stop_time", "ValidationSpec.stop_time_s")
+        return self.stop_time_s
+
+    @property
+    def step_size(self) -> float:
+        """Deprecated name of :attr:`step_size_s`."""
+        warn_deprecated("ValidationSpec.step_size", "ValidationSpec.step_size_s")
+        return self.step_size_s
+
+
+#: Deprecated keywords of :class:`ValidationSpec` and their new names.
+_RENAMED = {"stop_time": "stop_time_s", "step_size": "step_size_s", "input_period": "input_period_s"}
 
 
 def staircase(spec: ValidationSpec, width: int) -> np.ndarray:
     """Values (width, N) of the validation staircase, N holds covering the run."""
-    n = int(np.ceil(spec.stop_time / spec.hold - 1e-9)) + 2
+    n = int(np.ceil(spec.stop_time_s / spec.hold - 1e-9)) + 2
     k = np.arange(n)[None, :]
     j = np.arange(width)[:, None]
     return spec.amplitude * np.sin(0.9 * k + 1.7 * j)
@@ -71,7 +103,7 @@ def staircase(spec: ValidationSpec, width: int) -> np.ndarray:
 
 def native_run(diagram: Diagram, spec: ValidationSpec, options: SimulationOptions) -> Any:
     """blockrc's own run of ``diagram`` under the staircase inputs (rtol 1e-12,
-    intervals no longer than ``step_size``)."""
+    intervals no longer than ``step_size_s``)."""
     flat = diagram.flat
     b = DiagramBuilder(f"{diagram.name}_validation")
     model = b.add(diagram)
@@ -81,8 +113,8 @@ def native_run(diagram: Diagram, spec: ValidationSpec, options: SimulationOption
     for name in flat.outputs:
         b.export_output(model.output(name), name)
     # short intervals: the reference is sampled through its per-interval polynomials
-    longest = min(options.max_interval_s or spec.step_size, spec.step_size)
-    return simulate(b.build(), spec.stop_time, options=options.with_(rtol=1e-12, atol=1e-14, max_interval_s=longest))
+    longest = min(options.max_interval_s or spec.step_size_s, spec.step_size_s)
+    return simulate(b.build(), spec.stop_time_s, options=options.with_(rtol=1e-12, atol=1e-14, max_interval_s=longest))
 
 
 def _outputs(md: Any) -> list[Any]:
@@ -124,7 +156,7 @@ def _input_table(md: Any, spec: ValidationSpec, widths: dict[str, int]) -> Optio
     rows = []
     for k in range(n):
         t0 = k * spec.hold
-        for t in (t0, min((k + 1) * spec.hold, spec.stop_time + spec.hold)):
+        for t in (t0, min((k + 1) * spec.hold, spec.stop_time_s + spec.hold)):
             row: list[Any] = [t]
             for v in inputs:
                 base, idx = _elements(v)
@@ -163,7 +195,7 @@ def run_me(fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int]) -> 
     import fmpy
 
     return fmpy.simulate_fmu(
-        str(fmu), fmi_type="ModelExchange", stop_time=spec.stop_time, output_interval=spec.step_size,
+        str(fmu), fmi_type="ModelExchange", stop_time=spec.stop_time_s, output_interval=spec.step_size_s,
         relative_tolerance=1e-12, input=_input_table(md, spec, widths), output=[v.name for v in _outputs(md)],
     )
 
@@ -220,7 +252,7 @@ class _Slave:
 def run_cs(
     fmu: Path, md: Any, spec: ValidationSpec, widths: dict[str, int], check_state: bool = True
 ) -> tuple[np.ndarray, dict[str, tuple[Any, np.ndarray]], bool]:
-    """Step a CS FMU at ``step_size`` with the staircase inputs.
+    """Step a CS FMU at ``step_size_s`` with the staircase inputs.
 
     With ``check_state``, the middle step is run four times: as is, from a saved
     FMU state, from a serialized-and-restored copy, and in a fresh instance that
@@ -234,7 +266,7 @@ def run_cs(
     unzipdir = extract(str(fmu))
     try:
         slave = _Slave(fmu, md, unzipdir)
-        n = int(round(spec.stop_time / spec.step_size))
+        n = int(round(spec.stop_time_s / spec.step_size_s))
         out_vrs = [v.valueReference for v in outputs]
         in_vrs = [v.valueReference for v in inputs]
         times, rows = [], []
@@ -246,7 +278,7 @@ def run_cs(
                 slave.set(in_vrs, [float(values[base][i, j]) for base, idx in map(_elements, inputs) for i in idx])
 
         for k in range(n + 1):
-            t = k * spec.step_size
+            t = k * spec.step_size_s
             set_inputs(t)  # outputs at t see the inputs at t (feedthrough)
             times.append(t)
             rows.append(slave.get(out_vrs))
@@ -255,19 +287,19 @@ def run_cs(
             if k == n // 2 and check_state:
                 state = slave.get_state()
                 blob = slave.serialize(state)
-                slave.step(t, spec.step_size)
+                slave.step(t, spec.step_size_s)
                 first = slave.get(out_vrs)
                 slave.set_state(state)
-                slave.step(t, spec.step_size)
+                slave.step(t, spec.step_size_s)
                 second = slave.get(out_vrs)
                 copy = slave.deserialize(blob)
                 slave.set_state(copy)
-                slave.step(t, spec.step_size)
+                slave.step(t, spec.step_size_s)
                 third = slave.get(out_vrs)
                 fresh = _Slave(fmu, md, unzipdir, initialize=False)
                 fresh_state = fresh.deserialize(blob)
                 fresh.set_state(fresh_state)
-                fresh.step(t, spec.step_size)
+                fresh.step(t, spec.step_size_s)
                 fourth = fresh.get(out_vrs)
                 fresh.free_state(fresh_state)
                 fresh.close()
@@ -275,7 +307,7 @@ def run_cs(
                 slave.free_state(state)
                 slave.free_state(copy)
             else:
-                slave.step(t, spec.step_size)
+                slave.step(t, spec.step_size_s)
         slave.close()
     finally:
         shutil.rmtree(unzipdir, ignore_errors=True)
@@ -313,7 +345,7 @@ def validate_export(
     widths = {name: ext.width for name, ext in flat.external_inputs.items()}
     try:
         smoke = fmpy.simulate_fmu(str(fmu), fmi_type="ModelExchange" if fmi_type == "me" else "CoSimulation",
-                                  stop_time=spec.stop_time, output_interval=spec.step_size,
+                                  stop_time=spec.stop_time_s, output_interval=spec.step_size_s,
                                   input=_input_table(md, spec, widths))
     except Exception as exc:  # noqa: BLE001 - any failure of the binary is reported with the FMU
         raise FmuError("the exported FMU does not run in fmpy.simulate_fmu", block=diagram.name,
