@@ -291,7 +291,8 @@ def _split_options(tokens: Sequence[str]) -> dict[str, Any]:
                 "unexpected argument", found=repr(token),
                 hint="model options read --name value and come after the model file",
             )
-        key, eq, value = token[2:].partition("=")
+        key, eq, text = token[2:].partition("=")
+        value: Any = text
         if not eq:
             if i + 1 < len(tokens) and not tokens[i + 1].startswith("--"):
                 value = tokens[i + 1]
@@ -330,10 +331,10 @@ def _build_parameters(model: ModelFile) -> tuple[dict[str, inspect.Parameter], b
 def _target_type(parameter: inspect.Parameter) -> Optional[type]:
     annotation = parameter.annotation
     if annotation in _CONVERTIBLE:
-        return annotation  # type: ignore[no-any-return]
+        return annotation
     args = [a for a in typing.get_args(annotation) if a is not type(None)]
     if len(args) == 1 and args[0] in _CONVERTIBLE:
-        return args[0]  # type: ignore[no-any-return]
+        return args[0]
     default = parameter.default
     if default is not inspect.Parameter.empty and default is not None:
         for kind in _CONVERTIBLE:

@@ -1,21 +1,20 @@
-"""Figures of the stability analysis (matplotlib, Agg backend).
+"""Figures of the stability analysis (matplotlib).
 
 Each function returns a :class:`matplotlib.figure.Figure`; callers save it or
-embed it (:mod:`blockrc.cli.report`).
+embed it (:mod:`blockrc.cli.report`). The figures are made without pyplot, so
+importing this module or drawing a figure changes no backend and opens no
+window (only :func:`bode_figure` draws through pyplot, on which python-control's
+Bode plot relies); the command that writes them headless selects the backend.
 """
 
 from __future__ import annotations
 
-from typing import Any, Iterable, Optional, Sequence
+from typing import Any, Iterable, Optional, Sequence, Union
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .loop_function import LoopFunction  # noqa: E402
+from .loop_function import LoopFunction
 
 #: Frequency points per Nyquist curve.
 CURVE_POINTS = 1201
@@ -34,7 +33,8 @@ def nyquist_figure(loops: Iterable[LoopFunction], title: str = r"Nyquist plot of
     (:meth:`LoopFunction.python_control_response`).
     """
     loops = list(loops)
-    fig, (ax, ax_l, ax_err) = plt.subplots(1, 3, figsize=(14, 4.6), gridspec_kw={"width_ratios": [1.2, 1, 1]})
+    fig = Figure(figsize=(14, 4.6))
+    ax, ax_l, ax_err = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.2, 1, 1]})
     curves = []
     for loop in loops:
         T = loop.knot_span_s
@@ -90,6 +90,7 @@ def nyquist_figure(loops: Iterable[LoopFunction], title: str = r"Nyquist plot of
 def bode_figure(system: Any, title: str) -> Figure:
     """python-control's Bode plot of ``system`` (any number of inputs and outputs) in one figure."""
     import control
+    import matplotlib.pyplot as plt
 
     n = max(system.ninputs, system.noutputs)
     fig = plt.figure(figsize=(5 + 2.5 * min(n, 3), 3 + 2.2 * min(system.noutputs, 3)))
@@ -115,7 +116,8 @@ def loop_nyquist_figure(system: Any, critical_point: Optional[float] = -1.0, win
 
     omega = _frequencies(system)
     n = min(system.ninputs, system.noutputs)
-    fig, axes = plt.subplots(1, n, figsize=(5.2 * n, 5), squeeze=False)
+    fig = Figure(figsize=(5.2 * n, 5))
+    axes = fig.subplots(1, n, squeeze=False)
     for k, ax in enumerate(axes[0]):
         values = np.ravel(control.frequency_response(system[k, k], omega).complex)
         finite = np.isfinite(values)
@@ -151,11 +153,12 @@ def _frequencies(system: Any) -> np.ndarray:
     return np.logspace(-3, 3, 2000)
 
 
-def decay_figure(curves: Sequence[tuple[str, Sequence[float], str]], title: str,
+def decay_figure(curves: Sequence[tuple[str, Union[Sequence[float], np.ndarray], str]], title: str,
                  ylabel: str = "via-point error [rad]") -> Figure:
     """Per-cycle errors on a log scale; ``curves`` are ``(label, values, style)``,
     ``values[i]`` belonging to cycle ``i + 1`` (``nan`` where a curve has no value)."""
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    fig = Figure(figsize=(7.5, 4.2))
+    ax = fig.subplots()
     for label, values, style in curves:
         ax.semilogy(np.arange(1, len(values) + 1), np.asarray(values, dtype=float), style, label=label)
     ax.set_xlabel("cycle")
@@ -169,7 +172,8 @@ def decay_figure(curves: Sequence[tuple[str, Sequence[float], str]], title: str,
 
 def eigenvalue_figure(eigenvalues: np.ndarray, rho: float, title: str) -> Figure:
     """Eigenvalues of a lifted map in the complex plane with the circle of radius ``rho``."""
-    fig, ax = plt.subplots(figsize=(4.6, 4.4))
+    fig = Figure(figsize=(4.6, 4.4))
+    ax = fig.subplots()
     phi = np.linspace(0, 2 * np.pi, 300)
     ax.plot(np.cos(phi), np.sin(phi), color="0.5", lw=0.8, label="unit circle")
     ax.plot(rho * np.cos(phi), rho * np.sin(phi), "r--", lw=0.8, label=f"ρ = {rho:.4f}")

@@ -263,8 +263,8 @@ def _close(copies: _Copies, j: int, delays: list[_Delay], A: np.ndarray, Bw: np.
         changed = False
         rows_s = sorted(ss)
         rows_x = sorted(xs)
-        new_x = set(np.nonzero(np.any(Cx[rows_s] != 0, axis=0))[0]) if rows_s else set()
-        new_x |= set(np.nonzero(np.any(A[rows_x] != 0, axis=0))[0]) if rows_x else set()
+        new_x = {int(i) for i in np.nonzero(np.any(Cx[rows_s] != 0, axis=0))[0]} if rows_s else set()
+        new_x |= {int(i) for i in np.nonzero(np.any(A[rows_x] != 0, axis=0))[0]} if rows_x else set()
         if not new_x <= xs:
             xs |= new_x
             changed = True

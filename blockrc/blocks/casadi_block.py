@@ -113,7 +113,7 @@ class CasadiBlock(LeafBlock):
         if time is not None and time.numel() != 1:
             raise SymbolicError("the time symbol must be a scalar", block=name, parameter="time", found=time.shape)
         out_exprs = {k: _expression(v, kind, f"outputs[{k!r}]", name) for k, v in out_exprs.items()}
-        if derivative is not None:
+        if derivative is not None and state is not None:  # they go together (checked above)
             derivative = _expression(derivative, kind, "derivative", name)
             if derivative.numel() != state.numel():
                 raise SymbolicError(

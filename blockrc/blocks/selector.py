@@ -46,7 +46,7 @@ class Selector(LeafBlock):
         super().__init__(name)
         width = check_optional_width(width, name)
         try:
-            items = [indices] if isinstance(indices, numbers.Integral) else list(indices)
+            items = [indices] if isinstance(indices, (int, numbers.Integral)) else list(indices)
         except TypeError as exc:
             raise ParameterError(
                 "indices must be an int or a list of ints", block=name, parameter="indices",

@@ -49,9 +49,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     """Run ``blockrc report``."""
+    import matplotlib
+
     from ..paper.analysis.stability_report import render_html, stability_report
     from .errors import CommandLineError
 
+    matplotlib.use("Agg")  # the figures are written to the file, never shown
     diagram = None
     settings: dict[str, Any] = {}
     if args.model is not None:

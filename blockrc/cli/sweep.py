@@ -136,13 +136,12 @@ def _target_and_cells(args: argparse.Namespace, model_options: Sequence[str]) ->
         from ..paper.runs import FAST_OPTIONS
 
         options = FAST_OPTIONS if args.fast else None
-        target = PaperTarget(options=options)
+        paper = PaperTarget(options=options)
         if args.cycles is not None:
             if args.cycles < 1:
                 raise CommandLineError("--cycles must be at least 1", option="--cycles", found=args.cycles)
-            target = PaperTarget(target.case.with_(cycles=int(args.cycles)), options)
-        cells = fig9_cells(target.case, args.gammas, args.spans, args.draws, args.schemes)
-        return target, cells, "fig9.sqlite"
+            paper = PaperTarget(paper.case.with_(cycles=int(args.cycles)), options)
+        return paper, fig9_cells(paper.case, args.gammas, args.spans, args.draws, args.schemes), "fig9.sqlite"
     if args.model is None:
         raise CommandLineError("give a model file or --paper-fig9", hint="blockrc sweep MODEL.py --param k=1,2,3")
     paper_only = [o for o, v in (("--gammas", args.gammas), ("--spans", args.spans), ("--draws", args.draws),

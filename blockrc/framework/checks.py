@@ -37,17 +37,18 @@ def check_int(value: Any, block: Optional[str], parameter: str, minimum: int, ma
             f"{parameter} must be an integer", block=block, parameter=parameter,
             expected=f"int >= {minimum}", found=_short_repr(value),
         )
-    if value < minimum:
+    number = int(value)
+    if number < minimum:
         raise ParameterError(
             f"{parameter} is too small", block=block, parameter=parameter,
             expected=f"int >= {minimum}", found=_short_repr(value),
         )
-    if value > maximum:
+    if number > maximum:
         raise ParameterError(
             f"{parameter} is too large", block=block, parameter=parameter,
             expected=f"int <= {maximum}", found=_short_repr(value),
         )
-    return int(value)
+    return number
 
 
 def check_port_count(count: int, block: Optional[str], parameter: str) -> int:

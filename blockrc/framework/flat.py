@@ -8,7 +8,7 @@ in which output ports are evaluated.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Optional, Union
+from typing import TYPE_CHECKING, Optional, Union, cast
 
 import networkx as nx
 
@@ -211,8 +211,8 @@ class FlatSystem:
         for leaf in self.leaves:
             for p in leaf.block.inputs:
                 in_w[(leaf.index, p.index)] = p.width
-            for p in leaf.block.outputs:
-                out_w[(leaf.index, p.index)] = p.width if isinstance(p.width, int) else None
+            for op in leaf.block.outputs:
+                out_w[(leaf.index, op.index)] = op.width if isinstance(op.width, int) else None
         ext_w: dict[str, Optional[int]] = {}
         for name, dsts in self._external_refs.items():
             known = {in_w[d] for d in dsts if in_w[d] is not None}
@@ -228,9 +228,9 @@ class FlatSystem:
         same_as: dict[LeafPort, list[LeafPort]] = {}
         for leaf in self.leaves:
             names = leaf.block.input_names
-            for p in leaf.block.outputs:
-                if isinstance(p.width, SameAs):
-                    same_as.setdefault((leaf.index, names.index(p.width.input_name)), []).append((leaf.index, p.index))
+            for op in leaf.block.outputs:
+                if isinstance(op.width, SameAs):
+                    same_as.setdefault((leaf.index, names.index(op.width.input_name)), []).append((leaf.index, op.index))
         queue: list[Union[LeafPort, str, tuple[str, LeafPort]]] = [k for k, w in out_w.items() if w is not None]
         queue += [n for n, w in ext_w.items() if w is not None]
         queue += [("in", k) for k, w in in_w.items() if w is not None]
@@ -242,13 +242,14 @@ class FlatSystem:
                     if out_w[out] is None:
                         out_w[out] = in_w[dst]
                         queue.append(out)
-                src = src_of.get(dst)
-                if isinstance(src, str) and ext_w[src] is None:
-                    ext_w[src] = in_w[dst]
-                    queue.append(src)
+                feeder = src_of.get(dst)
+                if isinstance(feeder, str) and ext_w[feeder] is None:
+                    ext_w[feeder] = in_w[dst]
+                    queue.append(feeder)
                 continue
-            w_src = ext_w[item] if isinstance(item, str) else out_w[item]
-            for dst in consumers.get(item, ()):
+            node = cast(Union[LeafPort, str], item)  # an output port or an exported input
+            w_src = ext_w[node] if isinstance(node, str) else out_w[node]
+            for dst in consumers.get(node, ()):
                 w_dst = in_w[dst]
                 if w_dst is None:
                     in_w[dst] = w_src
@@ -260,7 +261,7 @@ class FlatSystem:
                         block=leaf.path,
                         port=leaf.block.inputs[dst[1]].name,
                         expected=f"width {w_dst}",
-                        found=f"width {w_src} from {self._describe_source(item)}",
+                        found=f"width {w_src} from {self._describe_source(node)}",
                     )
         for leaf in self.leaves:
             for p in leaf.block.inputs:
@@ -271,19 +272,20 @@ class FlatSystem:
                     raise ShapeMismatchError("cannot infer the width of an input port", block=leaf.path, port=p.name,
                                              hint="give the width explicitly")
                 leaf.input_widths.append(w)
-            for p in leaf.block.outputs:
-                w = out_w[(leaf.index, p.index)]
+            for op in leaf.block.outputs:
+                w = out_w[(leaf.index, op.index)]
                 if w is None and self.lenient:
                     w = 0
                 elif w is None:
-                    raise ShapeMismatchError("cannot infer the width of an output port", block=leaf.path, port=p.name,
+                    raise ShapeMismatchError("cannot infer the width of an output port", block=leaf.path, port=op.name,
                                              hint="give the width explicitly")
                 leaf.output_widths.append(w)
             for wit in leaf.block.witnesses:
-                w = wit.width
-                if isinstance(w, SameAs):
-                    w = leaf.input_widths[leaf.block.input_names.index(w.input_name)]
-                leaf.witness_widths.append(w)
+                width = wit.width
+                leaf.witness_widths.append(
+                    leaf.input_widths[leaf.block.input_names.index(width.input_name)] if isinstance(width, SameAs)
+                    else width
+                )
             if (leaf.block.witnesses or leaf.block.time_events) and isinstance(leaf.block.sample_time, Periodic):
                 raise BlockDefinitionError(
                     "a periodic block cannot declare witnesses or time events", block=leaf.path,
@@ -312,9 +314,9 @@ class FlatSystem:
             self.signals.append(Signal(sid, -1, -1, name, w))
             self.external_inputs[name] = ExternalInput(name, w, tuple(dsts), sid)
         for leaf in self.leaves:
-            for p in leaf.block.outputs:
+            for op in leaf.block.outputs:
                 sid = len(self.signals)
-                self.signals.append(Signal(sid, leaf.index, p.index, f"{leaf.path}.{p.name}", leaf.output_widths[p.index]))
+                self.signals.append(Signal(sid, leaf.index, op.index, f"{leaf.path}.{op.name}", leaf.output_widths[op.index]))
                 leaf.output_signals.append(sid)
         for leaf in self.leaves:
             for p in leaf.block.inputs:

@@ -8,6 +8,7 @@ outputs of periodic blocks, parameters, fixed external inputs, delay history). T
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -114,11 +115,11 @@ class Layout:
         off = 0
         rising, falling = [], []
         for leaf in flat.leaves:
-            for k, spec in enumerate(leaf.block.witnesses):
+            for k, witness in enumerate(leaf.block.witnesses):
                 w = leaf.witness_widths[k]
-                self.witnesses.append(WitnessSlot(leaf.index, k, spec, slice(off, off + w)))
-                rising += [spec.direction.allows_rising] * w
-                falling += [spec.direction.allows_falling] * w
+                self.witnesses.append(WitnessSlot(leaf.index, k, witness, slice(off, off + w)))
+                rising += [witness.direction.allows_rising] * w
+                falling += [witness.direction.allows_falling] * w
                 off += w
         #: Number of guard elements, and per element whether rising / falling crossings fire.
         self.n_witness = off
@@ -126,8 +127,8 @@ class Layout:
         self.witness_falling = np.array(falling, dtype=bool)
         self.time_events: list[TimeEventSlot] = []
         for leaf in flat.leaves:
-            for k, spec in enumerate(leaf.block.time_events):
-                self.time_events.append(TimeEventSlot(leaf.index, k, spec, len(self.time_events)))
+            for k, event in enumerate(leaf.block.time_events):
+                self.time_events.append(TimeEventSlot(leaf.index, k, event, len(self.time_events)))
         self.n_time_events = len(self.time_events)
         #: Leaves holding a run resource.
         self.resource_leaves = [leaf.index for leaf in flat.leaves if leaf.block.run_resource is not None]
@@ -138,18 +139,18 @@ class Layout:
         parts = [np.asarray(values[k], dtype=float).reshape(-1, order="F") for k in self.param_shapes[leaf]]
         return np.concatenate(parts) if parts else np.zeros(0)
 
-    def unpack_params(self, leaf: int, vector: object) -> dict[str, object]:
+    def unpack_params(self, leaf: int, vector: Any) -> dict[str, Any]:
         """Split a leaf's parameter vector (numeric or CasADi) back into named values."""
-        out: dict[str, object] = {}
+        out: dict[str, Any] = {}
         off = 0
         for name, shape in self.param_shapes[leaf].items():
             size = int(np.prod(shape)) if shape else 1
-            chunk = vector[off : off + size]  # type: ignore[index]
+            chunk = vector[off : off + size]
             off += size
             if len(shape) == 2:
                 out[name] = _reshape(chunk, shape)
             elif not shape:
-                out[name] = chunk[0]  # type: ignore[index]
+                out[name] = chunk[0]
             else:
                 out[name] = chunk
         return out

@@ -27,7 +27,7 @@ def load_case() -> dict[str, Any]:
         parameters, controller gains, reference via-points, run settings);
         the numbers of docs/paper.md, "The case".
     """
-    text = resources.files("blockrc.paper").joinpath("data", CASE_FILE).read_text(encoding="utf-8")
+    text = (resources.files("blockrc.paper") / "data" / CASE_FILE).read_text(encoding="utf-8")
     case: dict[str, Any] = json.loads(text)
     return case
 

@@ -226,7 +226,7 @@ def plot_convergence(rows: Sequence[dict[str, Any]], path: Path, rc_on_cycle: Op
     """Via-point error per cycle of every RC run (log scale): the learning at work."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8.0, 4.0), constrained_layout=True)
-    colours = {}
+    colours: dict[Any, Any] = {}
     for r in rows:
         if r["scheme"] != "rc":
             continue

@@ -94,6 +94,7 @@ def figure_traces(case: PaperCase, options: Optional[SimulationOptions] = None) 
     for gamma in FIGURE_GAMMAS:
         for scheme in ("pid", "rc"):
             _, result = run_case(case, scheme, gamma, FIGURE_SEED, options=options, keep_result=True)
+            assert result is not None  # keep_result=True
             traces[(scheme, gamma)] = figures.Trace.from_result(result, case, scheme, gamma, FIGURE_SEED)
     return traces
 

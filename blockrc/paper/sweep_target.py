@@ -17,7 +17,7 @@ diagram for every run (a test checks this).
 from __future__ import annotations
 
 from dataclasses import asdict
-from typing import Any, Hashable, Optional
+from typing import Any, Hashable, Optional, cast
 
 from ..errors import ParameterError
 from ..framework.context import Context
@@ -74,7 +74,7 @@ class PaperTarget(SweepTarget):
         return (cell["scheme"], float(cell["T"]))
 
     def prepare(self, structure: Hashable) -> Prepared:
-        scheme, span = structure  # type: ignore[misc]
+        scheme, span = cast(tuple[str, float], structure)  # the key of structure_key
         case = self.case.with_knot_span(span)
         diagram = build_scheme(case, scheme, 0.0, 0)
         controllers = [leaf.path for leaf in diagram.flat.leaves if isinstance(leaf.block, InverseDynamicsController)]

@@ -169,11 +169,12 @@ class ArmParameters:
             ``g0`` unchanged, friction ``d = 0`` (the model has none).
         """
         delta = uncertainty_draw(gamma, seed)
-        scaled = {
-            name: tuple(float(v) for v in np.asarray(getattr(self, name)) * (1.0 + delta[row]))
-            for row, name in enumerate(("J", "m", "lc"))
-        }
-        return dataclasses.replace(self, d=(0.0, 0.0), **scaled)
+
+        def scaled(name: str, row: int) -> Pair:
+            values = np.asarray(getattr(self, name)) * (1.0 + delta[row])
+            return (float(values[0]), float(values[1]))
+
+        return dataclasses.replace(self, d=(0.0, 0.0), J=scaled("J", 0), m=scaled("m", 1), lc=scaled("lc", 2))
 
     def without_friction(self) -> "ArmParameters":
         """The same arm with ``d = 0``.
@@ -244,7 +245,7 @@ class ArmSymbols:
         return cls(vector, (e[0], e[1]), (e[2], e[3]), (e[4], e[5]), (e[6], e[7]), (e[8], e[9]), e[10])
 
     @classmethod
-    def create(cls, name: str = "p", kind: type = ca.SX) -> "ArmSymbols":
+    def create(cls, name: str = "p", kind: Any = ca.SX) -> "ArmSymbols":
         """New symbols ``kind.sym(name, 11)``.
 
         Parameters

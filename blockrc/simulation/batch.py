@@ -62,7 +62,7 @@ def simulate_batch(
     if options is not None and not isinstance(options, SimulationOptions):
         raise ParameterError("options must be SimulationOptions", parameter="options", found=type(options).__name__)
     options = (options or SimulationOptions()).with_(engine="compiled")
-    if isinstance(contexts, (str, bytes, np.ndarray)) or not hasattr(contexts, "__iter__"):
+    if contexts is None or isinstance(contexts, (str, bytes, np.ndarray)) or not hasattr(contexts, "__iter__"):
         raise ParameterError("contexts must be a sequence of Context", parameter="contexts",
                              expected="[diagram.create_context(), ...]", found=type(contexts).__name__)
     contexts = list(contexts)
@@ -72,7 +72,7 @@ def simulate_batch(
                                  expected="diagram.create_context()", found=type(ctx).__name__)
     if not contexts:
         return []
-    if len({float(ctx.time) for ctx in contexts if hasattr(ctx, "time")}) > 1:
+    if len({float(ctx.time) for ctx in contexts}) > 1:
         raise SimulationError(
             "the runs of a batch must start at the same time",
             expected="one start time", found=sorted({ctx.time for ctx in contexts}),
@@ -165,6 +165,6 @@ def _unrolled_batch(
     return results
 
 
-def _columns(parts: list[np.ndarray]) -> np.ndarray:
+def _columns(parts: Sequence[Any]) -> np.ndarray:
     """One column per run (an empty vector gives a 0 x n array)."""
     return np.column_stack(parts) if parts[0].size else np.zeros((0, len(parts)))

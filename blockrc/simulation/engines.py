@@ -178,7 +178,7 @@ class CompiledEngine:
         if self._event_fns is None:
             fns = self.fused.event_functions()
             if self.options.jit:
-                fns = tuple(compile_functions(list(fns), f"{self._stem}_witness"))  # type: ignore[assignment]
+                fns = tuple(compile_functions(list(fns), f"{self._stem}_witness"))
             self._event_fns = fns
         return self._event_fns
 

@@ -291,10 +291,10 @@ class FusedSystem:
             [*names, "fired", "timed"], ["signals", "xc_next", "xd_next"],
         )
         times = []
-        for slot in lay.time_events:
-            li = slot.leaf
-            nt = slot.spec.next_time
-            times.append(self._call(lambda t, x, u, p, nt=nt: nt(t, x, p), li, sig, 1, f"next_time of {slot.spec.name!r}"))
+        for event in lay.time_events:
+            li = event.leaf
+            nt = event.spec.next_time
+            times.append(self._call(lambda t, x, u, p, nt=nt: nt(t, x, p), li, sig, 1, f"next_time of {event.spec.name!r}"))
         next_time = self._function(
             "blockrc_next_time", [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext], [_stack(times)],
             names, ["times"],

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Any, Optional
 
 
 class Event(float):
@@ -39,7 +39,7 @@ class Event(float):
         """The event instant [s]."""
         return float(self)
 
-    def __reduce__(self):  # type: ignore[no-untyped-def]
+    def __reduce__(self) -> tuple[Any, ...]:
         return (Event, (float(self), self.kind, self.block, self.name))
 
     def __repr__(self) -> str:

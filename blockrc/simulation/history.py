@@ -53,6 +53,11 @@ def clenshaw(x: Any, coefs: list[Any]) -> Any:
     return x * b1 - b2 + coefs[0]
 
 
+#: A piece's Chebyshev coefficients, shape ``(nodes, width)``; while a whole run is
+#: traced, a :class:`~blockrc.simulation.run_plan.PieceRef` naming the traced piece instead.
+Coefficients = Any
+
+
 @dataclass
 class HistoryTrack:
     """The recorded past of one delayed input: pieces sorted by start time."""
@@ -61,9 +66,9 @@ class HistoryTrack:
     nodes: int
     initial: Optional[Callable[[float], Any]]
     starts: list[float] = field(default_factory=list)
-    pieces: list[tuple[float, float, np.ndarray]] = field(default_factory=list)
+    pieces: list[tuple[float, float, Coefficients]] = field(default_factory=list)
 
-    def add(self, a: float, b: float, coefs: np.ndarray) -> None:
+    def add(self, a: float, b: float, coefs: Coefficients) -> None:
         """Append the piece [a, b] (must start at or after the last one's start)."""
         self.starts.append(a)
         self.pieces.append((a, b, coefs))
@@ -83,7 +88,7 @@ class HistoryTrack:
                 values = np.broadcast_to(values.reshape(self.nodes, -1), (self.nodes, self.width)).copy()
         self.add(a, b, fit(values))
 
-    def piece_at(self, t: float) -> tuple[float, float, np.ndarray]:
+    def piece_at(self, t: float) -> tuple[float, float, Coefficients]:
         """The piece containing ``t`` (the last one starting at or before it)."""
         i = bisect.bisect_right(self.starts, t) - 1
         return self.pieces[max(i, 0)]

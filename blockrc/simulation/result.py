@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 import difflib
 from pathlib import Path
-from typing import Any, Iterable, Optional, Sequence, Union
+from typing import Any, Iterable, Optional, Sequence, Union, overload
 
 import numpy as np
 
@@ -45,6 +45,7 @@ class SimulationResult:
         self._x: list[np.ndarray] = []
         self._s: list[np.ndarray] = []
         self._cache: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
+        #: Event instants [s]; a run interval by interval records each as an :class:`Event` (kind, block, name).
         self.events: list[float] = []
         self.engine = ""
         #: Ids of the recorded signals (``SimulationOptions.record``); None: every signal.
@@ -193,6 +194,12 @@ class SimulationResult:
         """Continuous state samples of the leaf at ``path``: (n_samples, n_states)."""
         leaf = self.flat.leaf(path)
         return self._arrays()[1][:, self.layout.xc[leaf.index]]
+
+    @overload
+    def sample(self, name: str, times: Union[float, Sequence[float], np.ndarray]) -> np.ndarray: ...
+
+    @overload
+    def sample(self, name: Union[float, Sequence[float], np.ndarray], times: None = None) -> dict[str, np.ndarray]: ...
 
     def sample(
         self, name: Union[str, float, Sequence[float], np.ndarray], times: Optional[Union[float, Sequence[float], np.ndarray]] = None,

@@ -638,7 +638,7 @@ class NumericBackend:
             st.short_gaps = 0
         st.last_state_event = t
         if st.short_gaps >= opts.zeno_events:
-            recent = [e for e in sim.result.events[-3 * opts.zeno_events:] if e.kind == "state"]
+            recent = [e for e in sim.result.events[-3 * opts.zeno_events:] if isinstance(e, Event) and e.kind == "state"]
             blocks = sorted({f"{e.block}:{e.name}" for e in recent})
             raise ZenoError(
                 "state events accumulate (Zeno behaviour or chattering)", time=t,

@@ -266,11 +266,11 @@ def call_in_place(fn: Any, inputs: Any) -> list[np.ndarray]:
             raise SimulationError("a whole-run input has the wrong size", parameter=fn.name_in(i),
                                   expected=fn.nnz_in(i), found=flat.size)
         keep.append(flat)
-        buffer.set_arg(i, memoryview(flat))
+        buffer.set_arg(i, flat.data)
     outputs = []
     for i in range(fn.n_out()):
         flat = np.empty(fn.nnz_out(i))
-        buffer.set_res(i, memoryview(flat))
+        buffer.set_res(i, flat.data)
         outputs.append(flat.reshape(fn.size_out(i), order="F"))
     run()
     if buffer.ret():

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Hashable, Optional, Sequence, Union
+from typing import Any, Hashable, Iterable, Optional, Sequence, Union, cast
 
 import numpy as np
 
@@ -148,7 +148,7 @@ class ModelFileTarget(SweepTarget):
             prepared.diagram.flat.signal(metric.signal)
 
     def prepare(self, structure: Hashable) -> Prepared:
-        cell = dict(structure)  # type: ignore[arg-type]
+        cell = dict(cast(Iterable[tuple[str, Any]], structure))  # the key of structure_key: sorted (name, value) pairs
         return Prepared(_model(self.path).build(self.build_options(cell)))
 
     def context_for(self, prepared: Any, cell: Cell) -> Context:

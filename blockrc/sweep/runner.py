@@ -297,9 +297,9 @@ def _interleaved(groups: Iterator[tuple[Hashable, list[Cell]]]) -> Iterator[tupl
     while queues:
         still = []
         for structure, it in queues:
-            cells = next(it, None)
-            if cells is not None:
-                yield structure, cells
+            batch = next(it, None)
+            if batch is not None:
+                yield structure, batch
                 still.append((structure, it))
         queues = still
 

@@ -84,8 +84,9 @@ def aggregate(rows: Iterable[dict[str, Any]], over: Sequence[str], how: str = "m
         metric_names = [n for n in members[0] if n not in parameters]
         for name in metric_names:
             values = [m.get(name) for m in members]
-            if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
-                agg[name] = _reduce([float(v) for v in values], how)
+            numbers = [float(v) for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
+            if len(numbers) == len(values):
+                agg[name] = _reduce(numbers, how)
         agg["count"] = len(members)
         out.append(agg)
     return out

@@ -25,7 +25,7 @@ which gives each output the error dynamics (eq. 10)
 from __future__ import annotations
 
 import numbers
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Optional, Sequence, Union, cast
 
 import casadi as ca
 import numpy as np
@@ -72,7 +72,10 @@ def tracking_coefficients(poles: Sequence[complex]) -> np.ndarray:
 def _poles_per_output(poles: PolesLike, degrees: Sequence[int]) -> list[np.ndarray]:
     """One coefficient vector per output from flat or nested poles."""
     flat = all(isinstance(p, numbers.Number) for p in poles)
-    per_output = [list(poles)] * len(degrees) if flat else [list(p) for p in poles]
+    per_output: list[list[complex]] = (
+        [list(cast(Sequence[complex], poles))] * len(degrees) if flat
+        else [list(p) for p in cast(Sequence[Sequence[complex]], poles)]
+    )
     if len(per_output) != len(degrees) or any(len(p) != r for p, r in zip(per_output, degrees)):
         raise ParameterError(
             "the number of poles must equal each output's relative degree",

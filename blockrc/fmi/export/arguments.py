@@ -108,7 +108,8 @@ def _is_positive(value: Any) -> bool:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         return False
     try:
-        return math.isfinite(float(value)) and value > 0
+        number = float(value)
+        return math.isfinite(number) and number > 0
     except OverflowError:
         return False
 

@@ -223,12 +223,12 @@ def infer_signal_units(flat: FlatSystem, explicit: Mapping[str, Quantity]) -> Si
     for leaf in flat.leaves:
         block = leaf.block
         declared = quantities_of(block).ports
-        for port, sid in zip(block.outputs, leaf.output_signals):
-            q = declared.get(port.name)
-            seed(sid, q.unit if q else None, f"{leaf.path}.{port.name}")
-        for port, sid in zip(block.inputs, leaf.input_signals):
-            q = declared.get(port.name)
-            seed(sid, q.unit if q else None, f"{leaf.path}.{port.name}")
+        for out_port, sid in zip(block.outputs, leaf.output_signals):
+            q = declared.get(out_port.name)
+            seed(sid, q.unit if q else None, f"{leaf.path}.{out_port.name}")
+        for in_port, sid in zip(block.inputs, leaf.input_signals):
+            q = declared.get(in_port.name)
+            seed(sid, q.unit if q else None, f"{leaf.path}.{in_port.name}")
         rule = TIME_POWER_RULES.get(type(block))
         if rule:
             inputs = list(leaf.input_signals)
@@ -237,8 +237,8 @@ def infer_signal_units(flat: FlatSystem, explicit: Mapping[str, Quantity]) -> Si
             for port, sid in zip(block.outputs, leaf.output_signals):
                 if port.name in rule and inputs:
                     unify.relate(inputs[0], sid, rule[port.name], f"{leaf.path}.{port.name}")
-    for sid, unit in fixed.items():
-        seeds[sid] = [(_Unit.of(unit), "the export's units")]
+    for sid, fixed_unit in fixed.items():
+        seeds[sid] = [(_Unit.of(fixed_unit), "the export's units")]
     # the unit of each representative, from every seed of its component
     root_unit: dict[int, tuple[_Unit, str]] = {}
     names: dict[tuple[tuple[str, int], ...], str] = {}

@@ -24,7 +24,7 @@ propagation along the wires (:mod:`blockrc.fmi.export.units`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Mapping, Optional, Sequence
+from typing import Mapping, Optional, Sequence, Union
 
 import numpy as np
 
@@ -166,7 +166,7 @@ class _Builder:
         self.out: list[FmuVariable] = []
 
     def add(self, name: str, kind: str, flat_indices: Sequence[int], shape: tuple[int, ...],
-            start: Optional[Sequence[float]], quantity: Quantity, description: str,
+            start: Optional[Union[Sequence[float], np.ndarray]], quantity: Quantity, description: str,
 ) -> list[FmuVariable]:
         """Add the value of ``shape`` whose column-major elements sit at ``flat_indices``."""
         size = len(flat_indices)

@@ -122,7 +122,7 @@ class FmuBlockBase(LeafBlock):
         self.parameter_groups = [g for g in groups if g.is_numeric]
         self._fixed_settings: Settings = []
         self._start_settings: Settings = []
-        defaults = {g.name: g.start() for g in self.parameter_groups}
+        defaults: dict[str, Any] = {g.name: g.start() for g in self.parameter_groups}
         for g in self.parameter_groups:
             if defaults[g.name] is None:
                 raise FmuError("a parameter has no start value", block=name, fmu=label, parameter=g.name)

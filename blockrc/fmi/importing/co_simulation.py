@@ -218,8 +218,9 @@ class CoSimulationFmu(FmuBlockBase):
         out = []
         for j, g in enumerate(self.input_groups):
             value = np.asarray(u[j], dtype=float).reshape(-1) if j < len(u) else np.full(g.width, np.nan)
-            if not np.all(np.isfinite(value)) and self._start_inputs[j] is not None:
-                value = self._start_inputs[j]
+            start = self._start_inputs[j]
+            if not np.all(np.isfinite(value)) and start is not None:
+                value = start
             out.append(value)
         return out
 

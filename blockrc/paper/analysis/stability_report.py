@@ -42,12 +42,13 @@ DIVERGENCE_CYCLES = 10
 
 
 def figure_png(fig: Any) -> str:
-    """A matplotlib figure as a base64 PNG string (the figure is closed)."""
-    import matplotlib.pyplot as plt
-
+    """A matplotlib figure as a base64 PNG string (the figure is closed if pyplot holds it)."""
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=100)
-    plt.close(fig)
+    if fig.canvas.manager is not None:  # made through pyplot
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     return base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
