@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import BlockDefinitionError, ParameterError
 from ..framework.block import LeafBlock, check_name
 from ..framework.sample_time import Continuous, TimeLike
-from ._checks import check_int, check_port_count, real_array
+from ..framework.checks import check_int, check_port_count, real_array
 
 PortSpec = Union[int, Sequence[int], Mapping[str, int]]
 
@@ -54,7 +54,7 @@ class PythonFunction(LeafBlock):
     inputs taken as zero (``docs/semantics.md``, S4).
 
     The block is not symbolic: a continuous ``PythonFunction`` makes the
-    diagram run on the interpreted path (``path="compiled"`` is refused); a
+    diagram run on the interpreted engine (``engine="compiled"`` is refused); a
     periodic one runs in Python at its events on either path.
 
     Parameters

@@ -4,7 +4,7 @@ The FMU type defaults to Co-Simulation when a block reads a delayed input
 (Model Exchange cannot carry delay history: the importer's solver owns the
 steps), else Model Exchange. The model file may define ``FMU_EXPORT``, a dict of keywords for
 :func:`blockrc.fmi.export.export_fmu` (``parameters``, ``units``, ``description``,
-``output_derivatives``, ``stop_time``, ``step_size``, ``quantities``). The FMU is validated
+``output_derivatives``, ``stop_time_s``, ``step_size_s``, ``quantities``). The FMU is validated
 before it is written (FMPy validation, a run through FMPy, comparison with
 blockrc); ``--no-validate`` skips that.
 """
@@ -18,7 +18,7 @@ from typing import Any, Sequence
 
 from ..fmi.export import SolverSettings, export_fmu
 from ..framework.diagram import Diagram
-from .model_file import load_model, parse_model_options
+from ..model_file import load_model, parse_model_options
 
 HELP = "export a model file as an FMU (FMI 2/3, ME, CS or both), checked against blockrc"
 MODEL_OPTIONS = True

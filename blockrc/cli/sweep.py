@@ -13,14 +13,13 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from ..errors import ParameterError
-from ..sweep import (
-    ModelFileTarget, PaperTarget, ParameterGrid, ParameterSample, ResultStore, export_table, fig9_cells,
-    run_sweep,
-)
+from ..paper.sweep import fig9_cells
+from ..paper.sweep_target import PaperTarget
+from ..sweep import ModelFileTarget, ParameterGrid, ParameterSample, ResultStore, export_table, run_sweep
 from ..sweep.runner import DEFAULT_BATCH_SIZE
 from ..sweep.space import UniformRange, parse_axis
 from .errors import CommandInterrupted, CommandLineError, os_error_reason
-from .model_file import load_model, parse_model_options
+from ..model_file import load_model, parse_model_options
 
 HELP = "run a parameter sweep (the paper's Fig. 9, or a model file) on Dask, resumable"
 MODEL_OPTIONS = True
@@ -137,13 +136,12 @@ def _target_and_cells(args: argparse.Namespace, model_options: Sequence[str]) ->
         from ..paper.runs import FAST_OPTIONS
 
         options = FAST_OPTIONS if args.fast else None
-        target = PaperTarget(options=options)
+        paper = PaperTarget(options=options)
         if args.cycles is not None:
             if args.cycles < 1:
                 raise CommandLineError("--cycles must be at least 1", option="--cycles", found=args.cycles)
-            target = PaperTarget(target.case.with_(cycles=int(args.cycles)), options)
-        cells = fig9_cells(target.case, args.gammas, args.spans, args.draws, args.schemes)
-        return target, cells, "fig9.sqlite"
+            paper = PaperTarget(paper.case.with_(cycles=int(args.cycles)), options)
+        return paper, fig9_cells(paper.case, args.gammas, args.spans, args.draws, args.schemes), "fig9.sqlite"
     if args.model is None:
         raise CommandLineError("give a model file or --paper-fig9", hint="blockrc sweep MODEL.py --param k=1,2,3")
     paper_only = [o for o, v in (("--gammas", args.gammas), ("--spans", args.spans), ("--draws", args.draws),

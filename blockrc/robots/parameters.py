@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
+import warnings
 from dataclasses import dataclass
 from typing import Any, Optional, Union
 
@@ -18,9 +19,16 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ParameterError
-from .case import load_case
 
 PARAMETER_NAMES = ("J1", "J2", "d1", "d2", "m1", "m2", "lc1", "lc2", "l1", "l2", "g0")
+
+#: The arm of the paper's Table 1 (link 1, link 2): the default of the arm blocks.
+#: The paper's case file (``blockrc/paper/data/paper-arm.json``) pins the same
+#: numbers; a test checks that they agree.
+TABLE1_PLANT: dict[str, Any] = {
+    "J": (0.0115, 0.0115), "d": (0.005, 0.005), "m": (0.54, 0.54), "lc": (0.085, 0.085), "l": (0.3, 0.3),
+    "g0": 9.81,
+}
 
 Pair = tuple[float, float]
 
@@ -109,20 +117,39 @@ class ArmParameters:
         object.__setattr__(self, "g0", g0)
 
     @classmethod
+    def table1(cls) -> "ArmParameters":
+        """The arm of the paper's Table 1 (:data:`TABLE1_PLANT`), friction included.
+
+        Returns
+        -------
+        ArmParameters
+            The default plant of :class:`~blockrc.robots.blocks.TwoLinkArm`.
+        """
+        return cls(**TABLE1_PLANT)
+
+    @classmethod
     def from_case(cls, case: Optional[dict[str, Any]] = None) -> "ArmParameters":
-        """The plant of the case file (Table 1 values).
+        """The plant of a loaded case file (its ``"plant"`` entry).
 
         Parameters
         ----------
-        case : dict, optional
-            A loaded case; default :func:`~blockrc.robots.case.load_case`.
+        case : dict
+            A loaded case, e.g. :func:`blockrc.paper.case.load_case()`. Omitting it
+            is deprecated: it gives :meth:`table1` (the same numbers as the
+            paper's case file) and warns.
 
         Returns
         -------
         ArmParameters
             The plant, friction included.
         """
-        plant = (load_case() if case is None else case)["plant"]
+        if case is None:
+            warnings.warn(
+                "ArmParameters.from_case() without a case is deprecated; use ArmParameters.table1() "
+                "or blockrc.paper.PaperCase.from_file().plant", DeprecationWarning, stacklevel=2,
+            )
+            return cls.table1()
+        plant = case["plant"]
         return cls(**{name: plant[name] for name in ("J", "d", "m", "lc", "l", "g0")})
 
     def with_uncertainty(self, gamma: float, seed: int) -> "ArmParameters":
@@ -142,11 +169,12 @@ class ArmParameters:
             ``g0`` unchanged, friction ``d = 0`` (the model has none).
         """
         delta = uncertainty_draw(gamma, seed)
-        scaled = {
-            name: tuple(float(v) for v in np.asarray(getattr(self, name)) * (1.0 + delta[row]))
-            for row, name in enumerate(("J", "m", "lc"))
-        }
-        return dataclasses.replace(self, d=(0.0, 0.0), **scaled)
+
+        def scaled(name: str, row: int) -> Pair:
+            values = np.asarray(getattr(self, name)) * (1.0 + delta[row])
+            return (float(values[0]), float(values[1]))
+
+        return dataclasses.replace(self, d=(0.0, 0.0), J=scaled("J", 0), m=scaled("m", 1), lc=scaled("lc", 2))
 
     def without_friction(self) -> "ArmParameters":
         """The same arm with ``d = 0``.
@@ -217,7 +245,7 @@ class ArmSymbols:
         return cls(vector, (e[0], e[1]), (e[2], e[3]), (e[4], e[5]), (e[6], e[7]), (e[8], e[9]), e[10])
 
     @classmethod
-    def create(cls, name: str = "p", kind: type = ca.SX) -> "ArmSymbols":
+    def create(cls, name: str = "p", kind: Any = ca.SX) -> "ArmSymbols":
         """New symbols ``kind.sym(name, 11)``.
 
         Parameters

@@ -224,7 +224,7 @@ class CompiledEngine:
         if key not in self._events:
             made = self.fused.opaque_hit_fn(hitting)
             if made is None:
-                self._events[key] = None  # type: ignore[assignment]
+                self._events[key] = None
             else:
                 fn, sids = made
                 if self.options.jit:
@@ -233,13 +233,13 @@ class CompiledEngine:
                 leaves = [leaf.index for leaf in flat.leaves if leaf.is_periodic and leaf.rate in hitting
                           and not leaf.block.symbolic and leaf.block.update_callback is not None]
                 self._events[key] = (BufferedFunction(fn), sids, leaves)
-        return self._events[key]  # type: ignore[return-value]
+        return self._events[key]
 
     def _state_event_fns(self) -> tuple[ca.Function, BufferedFunction, BufferedFunction]:
         if self._event_fns is None:
             fns = self.fused.event_functions()
             if self.options.jit:
-                fns = tuple(compile_functions(list(fns), f"{self._stem}_witness"))  # type: ignore[assignment]
+                fns = tuple(compile_functions(list(fns), f"{self._stem}_witness"))
             self._event_fns = (fns[0], BufferedFunction(fns[1]), BufferedFunction(fns[2]))
         return self._event_fns
 

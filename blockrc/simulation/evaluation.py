@@ -205,7 +205,7 @@ class FusedSystem:
         self._slots_of: list[list[Any]] = [[] for _ in flat.leaves]
         for slot in lay.delays:
             self._slots_of[slot.leaf].append(slot)
-        self._events: dict[Any, ca.Function] = {}
+        self._events: dict[Any, Any] = {}
         self._event_functions: Optional[tuple[ca.Function, ca.Function, ca.Function]] = None
         sig, _, _ = self._lower(frozenset())
         self._continuous_signals = sig
@@ -297,10 +297,10 @@ class FusedSystem:
             [*names, "fired", "timed"], ["signals", "xc_next", "xd_next"],
         )
         times = []
-        for slot in lay.time_events:
-            li = slot.leaf
-            nt = slot.spec.next_time
-            times.append(self._call(lambda t, x, u, p, nt=nt: nt(t, x, p), li, sig, 1, f"next_time of {slot.spec.name!r}"))
+        for event in lay.time_events:
+            li = event.leaf
+            nt = event.spec.next_time
+            times.append(self._call(lambda t, x, u, p, nt=nt: nt(t, x, p), li, sig, 1, f"next_time of {event.spec.name!r}"))
         next_time = self._function(
             "blockrc_next_time", [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext], [_stack(times)],
             names, ["times"],
@@ -413,7 +413,7 @@ class FusedSystem:
                 for sid in leaf.output_signals
             ]
             if any(flat.leaves[flat.signals[sid].leaf].block.outputs[flat.signals[sid].port].depends_on for sid in sids):
-                self._events[key] = None  # type: ignore[assignment]
+                self._events[key] = None
             else:
                 width = sum(flat.signals[sid].width for sid in sids)
                 given_sym = ca.SX.sym("given", width)
@@ -429,8 +429,8 @@ class FusedSystem:
                     f"blockrc_hit_{tag}", args, [_stack(sig), _stack(xd), _stack(held)],
                     ["t", "xc", "xd", "held", "hist", "p", "ext", "given"], ["signals", "xd_next", "held_next"],
                 )
-                self._events[key] = (fn, sids)  # type: ignore[assignment]
-        return self._events[key]  # type: ignore[return-value]
+                self._events[key] = (fn, sids)
+        return self._events[key]
 
     @staticmethod
     def _function(name: str, args: list[Any], outs: list[Any], names: list[str], out_names: list[str]) -> ca.Function:

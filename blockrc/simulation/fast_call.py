@@ -57,9 +57,9 @@ class BufferedFunction:
             ins = [np.zeros(r * c) for r, c in self._in_shapes]
             outs = [np.zeros(r * c) for r, c in self._out_shapes]
             for i, a in enumerate(ins):
-                buf.set_arg(i, memoryview(a))
+                buf.set_arg(i, memoryview(a))  # type: ignore[arg-type]  # (numpy arrays are buffers)
             for j, o in zip(self._out_index, outs):
-                buf.set_res(j, memoryview(o))
+                buf.set_res(j, memoryview(o))  # type: ignore[arg-type]
             made = local.made = (buf, evaluate, ins, outs)
         return made
 

@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import hashlib
-import re
 import shutil
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Optional, Sequence, Union
 
+from ...deprecation import no_other_keywords, renamed_keywords
 from ...errors import FmuError, ParameterError
+from ...framework import names
 from ...framework.diagram import Diagram
 from ...framework.layout import Layout
 from ...framework.quantities import Quantity, as_quantity
@@ -74,12 +75,6 @@ class ExportReport:
 INTERFACES = {"me": ("me",), "cs": ("cs",), "both": ("me", "cs")}
 
 
-def _identifier(name: str) -> str:
-    """A C and CasADi identifier from a model name: letters, digits, single underscores."""
-    ident = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", name)).strip("_")
-    return ident if ident[:1].isalpha() else f"m_{ident}".rstrip("_")
-
-
 def export_fmu(
     diagram: Diagram,
     path: Union[str, Path],
@@ -94,10 +89,11 @@ def export_fmu(
     options: Optional[SimulationOptions] = None,
     output_derivatives: bool = False,
     description: str = "",
-    stop_time: float = 1.0,
-    step_size: float = 1e-2,
+    stop_time_s: float = 1.0,
+    step_size_s: float = 1e-2,
     validate: bool = True,
     validation: Optional[ValidationSpec] = None,
+    **deprecated: Any,
 ) -> ExportReport:
     """Export a diagram as an FMU, checked before it is written.
 
@@ -148,14 +144,15 @@ def export_fmu(
         ``fmi2GetRealOutputDerivatives`` / ``fmi3GetOutputDerivatives``).
     description : str
         Model description text.
-    stop_time, step_size : float
-        The DefaultExperiment.
+    stop_time_s, step_size_s : float
+        The DefaultExperiment [s] (``stop_time=`` and ``step_size=`` are their
+        deprecated names).
     validate : bool
         Run the checks of :func:`blockrc.fmi.export.validation.validate_export`
         before writing (FMPy validation, a run through FMPy, comparison with
         blockrc). Default True.
     validation : ValidationSpec, optional
-        What the comparison runs (default: from ``stop_time`` / ``step_size``).
+        What the comparison runs (default: from ``stop_time_s`` / ``step_size_s``).
 
     Returns
     -------
@@ -171,8 +168,12 @@ def export_fmu(
         If the diagram cannot be exported, gcc fails, or a check fails (the FMU
         is then not written).
     """
+    renamed = renamed_keywords("export_fmu", deprecated, {"stop_time": "stop_time_s", "step_size": "step_size_s"})
+    no_other_keywords("export_fmu", deprecated)
+    stop_time_s = renamed.get("stop_time_s", stop_time_s)
+    step_size_s = renamed.get("step_size_s", step_size_s)
     check_export_arguments(diagram, fmi_version, fmi_type, model_name, parameters, units, solver, options,
-                           output_derivatives, description, stop_time, step_size, validate, validation)
+                           output_derivatives, description, stop_time_s, step_size_s, validate, validation)
     path = output_path(path)
     if quantities is not None and not isinstance(quantities, Mapping):
         raise ParameterError("quantities must map port names to quantities", parameter="quantities",
@@ -194,7 +195,7 @@ def export_fmu(
             hint="export as Co-Simulation only (fmi_type='cs')",
         )
     name = model_name or path.stem
-    identifier = _identifier(name)
+    identifier = names.identifier(name, prefix="m_", squeeze=True)
     fused = FusedSystem(flat, layout)
     values = start_values(flat, layout)
     with_states = "me" in interfaces
@@ -206,7 +207,7 @@ def export_fmu(
                    output_derivatives, interfaces, options)
     deps = dependencies(fused, layout, variables, with_states)
     info = DescriptionInfo(name, identifier, token, fmi_version, interfaces,
-                           description or f"{diagram.name} (blockrc)", stop_time, step_size, solver.rtol,
+                           description or f"{diagram.name} (blockrc)", stop_time_s, step_size_s, solver.rtol,
                            output_derivatives, layout.nx, layout.n_witness if with_states else 0)
     with tempfile.TemporaryDirectory(prefix="blockrc_fmu_") as tmp:
         root = Path(tmp) / "fmu"
@@ -218,7 +219,7 @@ def export_fmu(
         zip_tree(root, candidate)
         checks: dict[str, object] = {}
         if validate:
-            spec = validation if validation is not None else ValidationSpec(stop_time=stop_time, step_size=step_size)
+            spec = validation if validation is not None else ValidationSpec(stop_time_s=stop_time_s, step_size_s=step_size_s)
             for kind in interfaces:
                 found = validate_export(candidate, diagram, fmi_version, kind, spec, options,
                                         held_outputs=_held_outputs(fused, layout),

@@ -19,11 +19,12 @@ import numpy as np
 
 from ...errors import ParameterError
 from ...framework.block import LeafBlock
+from ...framework.names import identifier
 from .archive import FmuArchive, open_fmu
 from .errors import FmuError
 from .instance import FmuInstance
 from .run_instances import BlockRuns
-from .variables import PortMap, VariableGroup, group_variables, identifier, variable_width
+from .variables import PortMap, VariableGroup, group_variables, variable_width
 
 Settings = list[tuple[VariableGroup, Any]]
 
@@ -121,7 +122,7 @@ class FmuBlockBase(LeafBlock):
         self.parameter_groups = [g for g in groups if g.is_numeric]
         self._fixed_settings: Settings = []
         self._start_settings: Settings = []
-        defaults = {g.name: g.start() for g in self.parameter_groups}
+        defaults: dict[str, Any] = {g.name: g.start() for g in self.parameter_groups}
         for g in self.parameter_groups:
             if defaults[g.name] is None:
                 raise FmuError("a parameter has no start value", block=name, fmu=label, parameter=g.name)
