@@ -24,7 +24,7 @@ from fmpy.validation import validate_fmu
 
 from blockrc import DiagramBuilder, Sum, TransferFunction, simulate
 from blockrc.blocks import Integrator, PulseTrain, Saturation, Step, ZeroOrderHold
-from blockrc.cli.model_file import load_model
+from blockrc.model_file import load_model
 from blockrc.fmi.export import ValidationSpec, export_fmu
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -75,7 +75,7 @@ def event_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
             for version in (2, 3):
                 name = f"{model}_{kind}_fmi{version}"
                 paths[name] = out / f"{name}.fmu"
-                report = export_fmu(build(), paths[name], version, kind, stop_time=stop, step_size=0.01)
+                report = export_fmu(build(), paths[name], version, kind, stop_time_s=stop, step_size_s=0.01)
                 assert report.checks["fmpy_validate"] == "no problems"
                 assert report.checks["max_scaled_error"] <= (1e-8 if kind == "me" else 1e-7)
     return paths
@@ -268,7 +268,7 @@ def test_relay_oscillator_switches_at_the_closed_form_half_period(tmp_path: Path
     """Two witnesses (switch on rising, off falling) set the relay's mode: tau ln((1 + h) / (1 - h))."""
     path = tmp_path / "relay.fmu"
     diagram = load_model(ROOT / "models" / "relay_oscillator.py").build({"tau": 0.5, "hysteresis": 0.2})
-    report = export_fmu(diagram, path, version, kind, stop_time=3.0, step_size=0.01)
+    report = export_fmu(diagram, path, version, kind, stop_time_s=3.0, step_size_s=0.01)
     assert report.checks["max_scaled_error"] <= 1e-8
     if kind == "me":
         res = fmpy.simulate_fmu(str(path), stop_time=3.0, output_interval=0.01, relative_tolerance=1e-12)
@@ -293,7 +293,7 @@ def test_limited_integrator_and_saturation_under_inputs_match_native(tmp_path: P
     b.export_input(integ.input("u"), "u")
     b.export_output(integ.output("y"), "y")
     b.export_output(sat.output("y"), "ys")
-    spec = ValidationSpec(stop_time=3.0, step_size=0.01, input_period=0.37, amplitude=2.0)
+    spec = ValidationSpec(stop_time_s=3.0, step_size_s=0.01, input_period_s=0.37, amplitude=2.0)
     report = export_fmu(b.build(), tmp_path / "limited.fmu", version, kind, validation=spec)
     assert report.checks["max_scaled_error"] <= (1e-8 if kind == "me" else 1e-7)
     # the integrator's upper, lower, release_upper, release_lower; the saturation's upper, lower
