@@ -22,7 +22,7 @@ def test_stop_time_without_unit_warns_and_runs_to_the_same_end():
     with pytest.warns(DeprecationWarning, match=r"simulate\(stop_time=\.\.\.\).*simulate\(stop_time_s=\.\.\.\)"):
         old = simulate(d, stop_time=1.5)
     assert old["y"][-1, 0] == new["y"][-1, 0] == pytest.approx(3.0)
-    with pytest.raises(TypeError, match="give only 'stop_time_s'"):
+    with pytest.raises(TypeError, match="give only 'stop_time_s'"), pytest.warns(DeprecationWarning):
         simulate(d, 1.5, stop_time=1.5)
     with pytest.warns(DeprecationWarning, match=r"simulate_batch\(stop_time=\.\.\.\)"):
         (batch,) = simulate_batch(d, stop_time=1.5, contexts=[d.create_context()])
@@ -54,8 +54,10 @@ def test_constant_sample_time_has_its_own_name():
 def test_the_export_time_keywords_without_unit_warn():
     from blockrc.fmi.export import ValidationSpec
 
-    with pytest.warns(DeprecationWarning, match=r"ValidationSpec\(stop_time=\.\.\.\)"):
+    with pytest.warns(DeprecationWarning) as caught:
         spec = ValidationSpec(stop_time=2.0, step_size=0.05, input_period=0.5)
+    assert [str(w.message).split(" is ")[0] for w in caught] == [
+        "ValidationSpec(stop_time=...)", "ValidationSpec(step_size=...)", "ValidationSpec(input_period=...)"]
     assert spec == ValidationSpec(stop_time_s=2.0, step_size_s=0.05, input_period_s=0.5)
     with pytest.warns(DeprecationWarning, match=r"ValidationSpec\.step_size\b"):
         assert spec.step_size == 0.05
