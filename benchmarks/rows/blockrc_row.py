@@ -32,7 +32,7 @@ def prepare(run: RcRun, grid: np.ndarray, options: Optional[SimulationOptions] =
     setup = time.perf_counter() - start
     if options is None:
         label = "default options"
-    elif options.method == "rk4":
+    elif options.whole_run:
         label = f"method=rk4, step_s={options.step_s:g}, jit={options.jit}, record={options.record}"
     else:
         label = f"rtol={options.rtol:g}, atol={options.atol:g}" + (f", method={options.method}" if options.method else "")
