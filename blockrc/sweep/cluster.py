@@ -50,12 +50,19 @@ WARM_UP_MODULES = ("blockrc.simulation", "blockrc.sweep.model_target")
 
 
 def warm_up(modules: Sequence[str] = WARM_UP_MODULES) -> int:
-    """Import what the runs need, on a worker (run once per worker at start-up); returns its process id."""
+    """Import what the runs need, on a worker (run once per worker at start-up); returns its process id.
+
+    A module the worker cannot import is left for the first task to import (and to
+    report, if it really is missing there).
+    """
     import importlib
     import os
 
     for module in modules:
-        importlib.import_module(module)
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            continue
     return os.getpid()
 
 
