@@ -92,6 +92,7 @@ class CompiledEngine:
         self._signals = BufferedFunction(signals_map)
         args = [fused.t, fused.xc, fused.xd, fused.held, fused.hist, fused.p, fused.ext]
         self._signals_at_ends = BufferedFunction(fused.signals_fn.map(2))
+        self._signals_at_point = BufferedFunction(fused.signals_fn)
         #: Columns of the signals the delay history reads (needed at every node).
         self.delayed_columns = delayed_columns(layout)
         self._delayed: Optional[BufferedFunction] = None
@@ -148,6 +149,11 @@ class CompiledEngine:
             (inner,) = self._delayed(times, xs.T, *rest)
             sig[:, self.delayed_columns] = inner.T
         return times, xs, sig
+
+    def signals_at(self, t: float, x: np.ndarray, data: IntervalData) -> np.ndarray:
+        """Every signal at ``t`` for the continuous state ``x``."""
+        (sig,) = self._signals_at_point(t, x, data.xd, data.held, data.hist, data.p, data.ext)
+        return sig
 
     def integrator_stats(self) -> dict[str, Any]:
         """CVODES statistics of the last interval integrated in this thread (``nsteps``, ...)."""

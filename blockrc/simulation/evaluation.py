@@ -221,6 +221,13 @@ class FusedSystem:
         self.signals_fn = self._function("blockrc_signals", args, [_stack(sig)], names, ["signals"])
         self.ode_fn = self._function("blockrc_ode", args, [xdot], names, ["xdot"])
 
+    def continuous_part_reads(self, held: list[int], xd: list[int], columns: Any) -> bool:
+        """Whether the state derivative or the signal ``columns`` (e.g. the ones the
+        delay history records) depend on the ``held`` and ``xd`` entries."""
+        exprs = ca.vertcat(self._xdot, _stack(self._continuous_signals)[list(columns)])
+        symbols = ca.vertcat(*([self.held[i] for i in held] + [self.xd[i] for i in xd]))
+        return bool(symbols.numel()) and bool(ca.depends_on(exprs, symbols))
+
     @property
     def constant_between_events(self) -> bool:
         """Whether no signal varies between events: no continuous state, and no

@@ -47,7 +47,7 @@ from .block_functions import all_finite, quiet_numpy
 from .engines import CompiledEngine, InterpretedEngine, IntervalData
 from .evaluation import FusedSystem, NumericSystem
 from .event_record import Event
-from .history import fit
+from .history import evaluate, fit
 from .interrupts import InterruptGuard
 from .options import SHORT_INTERVAL_FRACTION, SimulationOptions
 from .recording import recorded_signals
@@ -174,6 +174,9 @@ class Simulator:
         self.constant_between_events = lay.nx == 0 and compiled_available(diagram) and _cached(
             diagram, ("fused", options.nodes), lambda: FusedSystem(flat, lay)
         ).constant_between_events
+        #: Rates whose blocks the continuous part does not read (state derivative and
+        #: delayed signals): their hits need not end an integration interval.
+        self.unread_rates = self._unread_rates()
         #: Nothing happens between sample hits (no continuous state, no signal that
         #: depends on time, no events or delays): the run goes from hit to hit.
         self.holds_between_hits = bool(
@@ -347,7 +350,13 @@ class Simulator:
         clock = self.flat.clock
         tb = stop
         if st.next_tick is not None:
-            tb = min(tb, clock.to_time(st.next_tick))
+            inner = self.inner_rates()
+            if not inner:
+                tb = min(tb, clock.to_time(st.next_tick))
+            else:  # the hits of inner rates are processed inside the interval
+                ticks = [clock.next_hit(r, st.next_tick) for r in range(len(self.flat.rates)) if r not in inner]
+                if ticks:
+                    tb = min(tb, clock.to_time(min(ticks)))
         if st.next_times.size:
             tb = min(tb, float(st.next_times.min()))
         tol = INSTANT_TOLERANCE * max(1.0, abs(t))
@@ -367,6 +376,27 @@ class Simulator:
         """Everything held fixed while the continuous state is integrated on ``[ta, tb]``."""
         st = self.state
         return IntervalData(st.xd, st.held, self.history_vector(ta, tb), st.p, st.ext, st.resources or None)
+
+    def _unread_rates(self) -> frozenset[int]:
+        lay, flat = self.layout, self.flat
+        if self.fused is None or self.has_events or not lay.nx or self.options.record_nodes == "all":
+            return frozenset()
+        columns = self.engine.delayed_columns
+        out = set()
+        for r in range(len(flat.rates)):
+            leaves = [leaf for leaf in flat.leaves if leaf.is_periodic and leaf.rate == r]
+            held = [i for leaf in leaves for sid in leaf.output_signals for i in range(lay.held[sid].start, lay.held[sid].stop)]
+            xd = [i for leaf in leaves for i in range(lay.xd[leaf.index].start, lay.xd[leaf.index].stop)]
+            if not self.fused.continuous_part_reads(held, xd, columns):
+                out.add(r)
+        return frozenset(out)
+
+    def inner_rates(self) -> frozenset[int]:
+        """The rates whose hits fall inside integration intervals: not read by the
+        continuous part, and fast (a period under ``SHORT_INTERVAL_FRACTION`` of the
+        run, so their intervals are recorded by their ends anyway)."""
+        limit = SHORT_INTERVAL_FRACTION * self._span_s
+        return frozenset(r for r in self.unread_rates if float(self.flat.rates[r].period) < limit)
 
     def records_ends_only(self, ta: float, tb: float) -> bool:
         """Whether the interval ``[ta, tb]`` is recorded by its two ends only
@@ -428,6 +458,36 @@ class Simulator:
         st.xc = xs[-1].copy()
         st.t = tb
         st.events_done = False
+        self._extend_history(ta, tb, sig)
+
+    def accept_pieces(
+        self, ta: float, tb: float, sig: np.ndarray, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]], x_end: np.ndarray,
+    ) -> None:
+        """Record an integrated interval that inner sample hits cut into ``pieces``
+        (each ``(times, xc, signals)``) and move the run to its end; ``sig``: the
+        interval's signals at its nodes (their delayed columns feed the history)."""
+        st = self.state
+        self.record_pieces(pieces)
+        st.xc = x_end.copy()
+        st.t = tb
+        st.events_done = False
+        self._extend_history(ta, tb, sig)
+
+    def record_pieces(self, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
+        """Append recorded pieces to the result (refusing NaN or inf)."""
+        st = self.state
+        for times, xs, sig in pieces:
+            if not (all_finite(sig) and all_finite(xs)):
+                raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{times[0]!r}, {times[-1]!r}] s")
+        if pieces and st.final_point:
+            self.result.drop_last()
+            st.final_point = False
+        for piece in pieces:
+            self.result.append(*piece)
+
+    def _extend_history(self, ta: float, tb: float, sig: np.ndarray) -> None:
+        """Add the interval ``[ta, tb]`` (signals ``sig`` at its nodes) to every delay's history."""
+        lay, st = self.layout, self.state
         for slot, track in zip(lay.delays, st.tracks):
             sid = self.flat.leaves[slot.leaf].input_signals[slot.spec.port_index]
             track.add(ta, tb, fit(sig[:, lay.signal[sid]]))
@@ -656,6 +716,36 @@ class NumericBackend:
                 "or add hysteresis to the switching block",
             )
 
+    def _interval_with_inner_hits(self, ta: float, tb: float) -> None:
+        """Integrate ``[ta, tb]`` once and process the hits inside it (rates the
+        continuous part does not read, :meth:`Simulator.inner_rates`): each at the
+        state interpolated from the interval's nodes, the run recorded by pieces
+        from hit to hit (their ends)."""
+        sim = self.sim
+        st, clock, engine = sim.state, sim.flat.clock, sim.engine
+        data = sim.interval_data(ta, tb)
+        times, xs, sig = sim.integrate(ta, tb, data)
+        if not (all_finite(xs) and all_finite(sig[:, engine.delayed_columns])):
+            sim.accept(ta, tb, data, times, xs, sig)  # raises, naming the block
+        coefs = fit(xs)
+        pieces = []
+        t_prev, x_prev, s_prev = ta, xs[0], sig[0]
+        try:
+            while st.next_tick is not None and (tk := clock.to_time(st.next_tick)) < tb:
+                xk = evaluate(ta, tb, coefs, tk)
+                now = IntervalData(st.xd, st.held, data.hist, st.p, st.ext, data.res)
+                pieces.append(_piece(t_prev, tk, x_prev, xk, s_prev, engine.signals_at(tk, xk, now)))
+                st.t, st.xc = tk, xk
+                s_prev = self._hit(st.next_tick)
+                t_prev, x_prev = tk, xk
+        except SimulationTerminated:
+            sim.record_pieces(pieces)  # the run up to the hit that ended it
+            raise
+        now = IntervalData(st.xd, st.held, data.hist, st.p, st.ext, data.res)
+        s_end = sig[-1] if t_prev == ta else engine.signals_at(tb, xs[-1], now)
+        pieces.append(_piece(t_prev, tb, x_prev, xs[-1], s_prev, s_end))
+        sim.accept_pieces(ta, tb, sig, pieces, xs[-1])
+
     def _hit(self, tick: int) -> np.ndarray:
         sim = self.sim
         st, flat, clock = sim.state, sim.flat, sim.flat.clock
@@ -791,6 +881,9 @@ class NumericBackend:
         """Integrate ``[ta, tb]``; end it early at the first zero crossing (E1)."""
         sim = self.sim
         st, lay = sim.state, sim.layout
+        if st.next_tick is not None and sim.unread_rates and sim.flat.clock.to_time(st.next_tick) < tb:
+            self._interval_with_inner_hits(ta, tb)
+            return
         data = sim.interval_data(ta, tb)
         times, xs, sig = sim.integrate(ta, tb, data)
         if lay.n_witness and tb > ta:
@@ -829,6 +922,10 @@ class NumericBackend:
 
 
 _EMPTY = np.zeros(0)
+
+
+def _piece(ta: float, tb: float, xa: np.ndarray, xb: np.ndarray, sa: np.ndarray, sb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return np.array([ta, tb]), np.vstack([xa, xb]), np.vstack([sa, sb])
 
 
 def _close_all(opened: list[tuple[Any, Any]]) -> None:

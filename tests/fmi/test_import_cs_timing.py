@@ -216,6 +216,31 @@ def test_a_terminating_fmu_ends_the_run_at_its_time_with_a_result_and_a_warning(
     assert at(result, "x", 0.25)[0] == pytest.approx(0.25, abs=1e-12)
 
 
+
+@pytest.mark.parametrize("version", VERSIONS)
+def test_a_terminating_fmu_inside_an_integration_interval_ends_the_run_there(model_fmus, version):
+    """With a continuous part that does not read the FMU, its hits fall inside integration
+    intervals (docs/semantics.md S10); the request to end still ends the run at its time."""
+    from blockrc import Integrator, Simulator
+
+    b = DiagramBuilder("ends")
+    p = b.add(fmu_block("clock", model_fmus[f"terminate_fmi{version}"], "cs", communication_period_s=0.01))
+    c = b.add(Constant("one", 1.0))
+    i = b.add(Integrator("ramp"))
+    b.connect(c.output("y"), i.input("u"))
+    b.export_output(p.output("x"), "x")
+    b.export_output(i.output("y"), "ramp")
+    sim = Simulator(b.build())
+    with pytest.warns(SimulationWarning, match="asked to end the simulation"):
+        result = sim.advance_to(20.0)
+    assert sim.inner_rates()  # the FMU's hits were inside intervals
+    assert result.time[-1] == 0.5
+    assert at(result, "x", 0.5)[0] == pytest.approx(0.5, abs=1e-12)
+    assert at(result, "x", 0.25)[0] == pytest.approx(0.25, abs=1e-12)
+    assert at(result, "ramp", 0.5)[0] == pytest.approx(0.5, abs=1e-9)
+    assert at(result, "ramp", 0.255)[0] == pytest.approx(0.255, abs=1e-9)
+
+
 # ---------------------------------------------------------------- the event fixtures as Co-Simulation blocks
 @pytest.mark.parametrize("version", VERSIONS)
 def test_bouncing_ball_cs_block_matches_the_closed_form(model_fmus, version):

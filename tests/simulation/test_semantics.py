@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from blockrc import Constant, DiagramBuilder, Gain, Integrator, Simulator, ZeroOrderHold, simulate
+from blockrc import Constant, DiagramBuilder, Gain, Integrator, SimulationOptions, Simulator, ZeroOrderHold, simulate
 
 from conftest import Clock, Counter, UnitDelayT
 
@@ -132,10 +132,52 @@ def test_s9_advance_in_pieces_reaches_the_same_state():
     assert sim.result.events == whole.events
 
 
+def _parabola_sampled(feedback: bool):
+    """x = t^2 / 2 from two integrators, sampled by a 1 ms ZOH (fed back into the first if ``feedback``)."""
+    b = DiagramBuilder("s10")
+    c = b.add(Constant("one", 1.0))
+    i1 = b.add(Integrator("i1"))
+    i2 = b.add(Integrator("i2"))
+    z = b.add(ZeroOrderHold("zoh", 0.001))
+    b.connect(i1.output("y"), i2.input("u"))
+    b.connect(i2.output("y"), z.input("u"))
+    if feedback:
+        from blockrc import Sum
+
+        s = b.add(Sum("s", "+-"))
+        b.connect(c.output("y"), s.input("u0"))
+        b.connect(z.output("y"), s.input("u1"))
+        b.connect(s.output("y"), i1.input("u"))
+    else:
+        b.connect(c.output("y"), i1.input("u"))
+    b.export_output(z.output("y"), "ys")
+    return b.build()
+
+
+def test_s10_hits_the_continuous_part_does_not_read_fall_inside_intervals():
+    d = _parabola_sampled(feedback=False)
+    tight = SimulationOptions(rtol=1e-12, atol=1e-14)
+    sim = Simulator(d, options=tight)
+    rate = d.flat.leaves[[leaf.path for leaf in d.flat.leaves].index("s10/zoh")].rate
+    assert sim.unread_rates == frozenset({rate})
+    result = sim.advance_to(2.0)
+    assert sim.inner_rates() == frozenset({rate})
+    hits = np.arange(2001) * 1e-3
+    held = result.sample("ys", hits)[:, 0]
+    assert np.max(np.abs(held - hits**2 / 2)) < 1e-10  # each hit saw the state (to the solver tolerance)
+    one_per_hit = simulate(d, 2.0, options=tight, record_nodes="all")  # one integration interval per hit
+    per_hit = one_per_hit.sample("ys", hits)[:, 0]
+    assert np.max(np.abs(per_hit - held)) < 1e-8  # the same to the solver tolerance, and no less accurate:
+    assert np.max(np.abs(held - hits**2 / 2)) <= np.max(np.abs(per_hit - hits**2 / 2))
+    assert len(result.time) < len(one_per_hit.time) / 4
+    # a rate the continuous part reads ends every interval
+    assert Simulator(_parabola_sampled(feedback=True)).unread_rates == frozenset()
+
+
 # ---------------------------------------------------------------- state and time events (E1-E9)
 import casadi as ca  # noqa: E402
 
-from blockrc import LeafBlock, SimulationOptions, Step  # noqa: E402
+from blockrc import LeafBlock, Step  # noqa: E402
 from blockrc.errors import EventIterationError, ZenoError  # noqa: E402
 
 
