@@ -14,10 +14,9 @@ from ..errors import ParameterError
 ENGINES = ("auto", "compiled", "interpreted")
 #: What ``record_nodes`` accepts.
 RECORD_NODES = ("auto", "all", "ends")
-#: With ``record_nodes="auto"``, a sample period shorter than this fraction of the
-#: run (stop time minus start time) is fast: the intervals it bounds are recorded
-#: by their two ends.
-SHORT_INTERVAL_FRACTION = 1e-3
+#: With ``record_nodes="auto"``, a sample period under this fraction of the longest
+#: integration interval is fast: the intervals it bounds are recorded by their ends.
+FAST_RATE_FRACTION = 0.01
 #: Methods of the compiled engine (CVODES; ``rk4`` with ``whole_run=True``), any case.
 COMPILED_METHODS = ("bdf", "adams", "rk4")
 #: Methods of ``scipy.integrate.solve_ivp`` (the interpreted path), spelled as scipy spells them.
@@ -87,9 +86,9 @@ class SimulationOptions:
         only where nothing is lost or the interval is short: when no signal
         varies inside the interval (no continuous state and no signal depending
         on time: e.g. a Co-Simulation FMU between its steps), or when a fast
-        sample rate bounds it (the diagram's fastest sample period is shorter
-        than :data:`SHORT_INTERVAL_FRACTION` of the run and the interval is no
-        longer than that period: the samples are dense in time anyway). The
+        sample rate bounds it (a period under :data:`FAST_RATE_FRACTION` of the
+        longest interval ``max_interval_s``, and the interval no longer than
+        that period: the samples are dense in time anyway). The
         delay history always uses every node.
     record : sequence of str, optional
         The signals the result keeps: exported outputs or block outputs

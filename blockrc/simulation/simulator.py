@@ -49,7 +49,7 @@ from .evaluation import FusedSystem, NumericSystem
 from .event_record import Event
 from .history import evaluate, fit
 from .interrupts import InterruptGuard
-from .options import SHORT_INTERVAL_FRACTION, SimulationOptions
+from .options import FAST_RATE_FRACTION, SimulationOptions
 from .recording import recorded_signals
 from .result import SimulationResult
 from .run_state import RunState
@@ -186,9 +186,10 @@ class Simulator:
         self.result.engine = self.engine.name
         self.result.recorded = recorded_signals(flat, options.record)
         self._state: Optional[RunState] = None
-        #: The length of the run asked for last, and the fastest sample period (recording).
-        self._span_s = 0.0
-        self._fastest_period_s = min((float(r.period) for r in flat.rates), default=math.inf)
+        #: The fastest sample period under FAST_RATE_FRACTION of the longest interval
+        #: (intervals it bounds are recorded by their ends), or inf.
+        fast = FAST_RATE_FRACTION * max_interval_s(lay, options)
+        self._fast_period_s = min((float(r.period) for r in flat.rates if float(r.period) < fast), default=math.inf)
         self._closed = False
         self._finalizer: Optional[weakref.finalize] = None
         #: The request of a block that ended the run early, if one did.
@@ -329,7 +330,6 @@ class Simulator:
         """Process the events due now; the next interval ``(ta, tb)`` to integrate,
         or None when the run has reached ``stop``."""
         st = self.state
-        self._span_s = float(stop) - float(self.initial_context.time)
         t = st.t
         after = None
         for _ in range(self.options.max_event_iterations):
@@ -350,7 +350,7 @@ class Simulator:
         clock = self.flat.clock
         tb = stop
         if st.next_tick is not None:
-            inner = self.inner_rates()
+            inner = self.unread_rates
             if not inner:
                 tb = min(tb, clock.to_time(st.next_tick))
             else:  # the hits of inner rates are processed inside the interval
@@ -391,13 +391,6 @@ class Simulator:
                 out.add(r)
         return frozenset(out)
 
-    def inner_rates(self) -> frozenset[int]:
-        """The rates whose hits fall inside integration intervals: not read by the
-        continuous part, and fast (a period under ``SHORT_INTERVAL_FRACTION`` of the
-        run, so their intervals are recorded by their ends anyway)."""
-        limit = SHORT_INTERVAL_FRACTION * self._span_s
-        return frozenset(r for r in self.unread_rates if float(self.flat.rates[r].period) < limit)
-
     def records_ends_only(self, ta: float, tb: float) -> bool:
         """Whether the interval ``[ta, tb]`` is recorded by its two ends only
         (``SimulationOptions.record_nodes``)."""
@@ -406,8 +399,8 @@ class Simulator:
             return choice == "ends"
         if self.constant_between_events:
             return True
-        fastest = self._fastest_period_s
-        return fastest < SHORT_INTERVAL_FRACTION * self._span_s and tb - ta <= fastest * (1 + INSTANT_TOLERANCE)
+        fast = self._fast_period_s
+        return fast < math.inf and tb - ta <= fast * (1 + INSTANT_TOLERANCE)
 
     def integrate(self, ta: float, tb: float, data: IntervalData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Integrate from the current state over ``[ta, tb]``: ``(times, xc, signals)``."""
@@ -718,7 +711,7 @@ class NumericBackend:
 
     def _interval_with_inner_hits(self, ta: float, tb: float) -> None:
         """Integrate ``[ta, tb]`` once and process the hits inside it (rates the
-        continuous part does not read, :meth:`Simulator.inner_rates`): each at the
+        continuous part does not read, :attr:`Simulator.unread_rates`): each at the
         state interpolated from the interval's nodes, the run recorded by pieces
         from hit to hit (their ends)."""
         sim = self.sim
@@ -730,20 +723,37 @@ class NumericBackend:
         coefs = fit(xs)
         pieces = []
         t_prev, x_prev, s_prev = ta, xs[0], sig[0]
+        node = 1  # the next of the interval's nodes not yet recorded
+        hit_before = False
+
+        def piece_to(t_end: float, x_end: np.ndarray) -> None:
+            """The piece from the last hit to ``t_end``: its ends and the interval's nodes inside it."""
+            nonlocal node
+            now = IntervalData(st.xd, st.held, data.hist, st.p, st.ext, data.res)
+            inner = []
+            while node < len(times) - 1 and times[node] < t_end:
+                if times[node] > t_prev:
+                    inner.append(node)
+                node += 1
+            ts = [t_prev] + [float(times[j]) for j in inner] + [t_end]
+            xk = [x_prev] + [xs[j] for j in inner] + [x_end]
+            # before the first hit the interval's own signals hold; after it, the new held values
+            mid = [engine.signals_at(times[j], xs[j], now) if hit_before else sig[j] for j in inner]
+            end = sig[-1] if (t_end == tb and not hit_before) else engine.signals_at(t_end, x_end, now)
+            sk = [s_prev] + mid + [end]
+            pieces.append((np.array(ts), np.array(xk), np.array(sk)))
+
         try:
             while st.next_tick is not None and (tk := clock.to_time(st.next_tick)) < tb:
                 xk = evaluate(ta, tb, coefs, tk)
-                now = IntervalData(st.xd, st.held, data.hist, st.p, st.ext, data.res)
-                pieces.append(_piece(t_prev, tk, x_prev, xk, s_prev, engine.signals_at(tk, xk, now)))
+                piece_to(tk, xk)
                 st.t, st.xc = tk, xk
                 s_prev = self._hit(st.next_tick)
-                t_prev, x_prev = tk, xk
+                t_prev, x_prev, hit_before = tk, xk, True
         except SimulationTerminated:
             sim.record_pieces(pieces)  # the run up to the hit that ended it
             raise
-        now = IntervalData(st.xd, st.held, data.hist, st.p, st.ext, data.res)
-        s_end = sig[-1] if t_prev == ta else engine.signals_at(tb, xs[-1], now)
-        pieces.append(_piece(t_prev, tb, x_prev, xs[-1], s_prev, s_end))
+        piece_to(tb, xs[-1])
         sim.accept_pieces(ta, tb, sig, pieces, xs[-1])
 
     def _hit(self, tick: int) -> np.ndarray:
@@ -922,10 +932,6 @@ class NumericBackend:
 
 
 _EMPTY = np.zeros(0)
-
-
-def _piece(ta: float, tb: float, xa: np.ndarray, xb: np.ndarray, sa: np.ndarray, sb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    return np.array([ta, tb]), np.vstack([xa, xb]), np.vstack([sa, sb])
 
 
 def _close_all(opened: list[tuple[Any, Any]]) -> None:

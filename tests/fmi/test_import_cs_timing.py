@@ -233,7 +233,7 @@ def test_a_terminating_fmu_inside_an_integration_interval_ends_the_run_there(mod
     sim = Simulator(b.build())
     with pytest.warns(SimulationWarning, match="asked to end the simulation"):
         result = sim.advance_to(20.0)
-    assert sim.inner_rates()  # the FMU's hits were inside intervals
+    assert sim.unread_rates  # the FMU's hits were inside intervals
     assert result.time[-1] == 0.5
     assert at(result, "x", 0.5)[0] == pytest.approx(0.5, abs=1e-12)
     assert at(result, "x", 0.25)[0] == pytest.approx(0.25, abs=1e-12)

@@ -161,7 +161,6 @@ def test_s10_hits_the_continuous_part_does_not_read_fall_inside_intervals():
     rate = d.flat.leaves[[leaf.path for leaf in d.flat.leaves].index("s10/zoh")].rate
     assert sim.unread_rates == frozenset({rate})
     result = sim.advance_to(2.0)
-    assert sim.inner_rates() == frozenset({rate})
     hits = np.arange(2001) * 1e-3
     held = result.sample("ys", hits)[:, 0]
     assert np.max(np.abs(held - hits**2 / 2)) < 1e-10  # each hit saw the state (to the solver tolerance)
