@@ -224,7 +224,8 @@ def advance(simulator: Simulator, stop_time: float, show_progress: bool) -> Simu
     in one call, without progress.
     """
     start = simulator.time
-    ends = _sample_instants(simulator.flat, start, stop_time, PROGRESS_STEPS) if show_progress else [stop_time]
+    ends = (_sample_instants(simulator.flat, start, stop_time, PROGRESS_STEPS, simulator.unread_rates)
+            if show_progress else [stop_time])
     if len(ends) == 1:
         return simulator.advance_to(stop_time)
     if not sys.stderr.isatty():
@@ -447,16 +448,21 @@ def _timing_summary(flat: FlatSystem) -> str:
     return "; ".join(f"{counts[label]} {label}" for label in order if counts[label])
 
 
-def _sample_instants(flat: FlatSystem, start: float, stop: float, steps: int) -> list[float]:
-    """About ``steps`` sample instants spread over (start, stop), then ``stop``."""
-    if not flat.rates or not stop > start:
+def _sample_instants(
+    flat: FlatSystem, start: float, stop: float, steps: int, inside: frozenset[int] = frozenset()
+) -> list[float]:
+    """About ``steps`` sample instants spread over (start, stop), then ``stop``: hits of
+    the rates that end integration intervals (not those in ``inside``, whose hits fall
+    inside intervals), so splitting the run there changes nothing."""
+    rates = [r for r in range(len(flat.rates)) if r not in inside]
+    if not rates or not stop > start:
         return [stop]
     clock = flat.clock
     ends: list[float] = []
     for k in range(1, steps):
         target = Fraction(repr(start + (stop - start) * k / steps))
         tick = clock.ticks_at_or_after(target)
-        t = clock.to_time(min(clock.next_hit(r, tick) for r in range(len(flat.rates))))
+        t = clock.to_time(min(clock.next_hit(r, tick) for r in rates))
         if start < t < stop and (not ends or t > ends[-1]):
             ends.append(t)
     return ends + [stop]

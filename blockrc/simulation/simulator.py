@@ -379,15 +379,17 @@ class Simulator:
 
     def _unread_rates(self) -> frozenset[int]:
         lay, flat = self.layout, self.flat
-        if self.fused is None or self.has_events or not lay.nx or self.options.record_nodes == "all":
+        if self.has_events or not lay.nx or self.options.record_nodes == "all" or not compiled_available(self.diagram):
             return frozenset()
+        # decided on the fused graph on either engine, so both record the same points
+        fused = self.fused or _cached(self.diagram, ("fused", lay.nodes), lambda: FusedSystem(flat, lay))
         columns = self.engine.delayed_columns
         out = set()
         for r in range(len(flat.rates)):
             leaves = [leaf for leaf in flat.leaves if leaf.is_periodic and leaf.rate == r]
             held = [i for leaf in leaves for sid in leaf.output_signals for i in range(lay.held[sid].start, lay.held[sid].stop)]
             xd = [i for leaf in leaves for i in range(lay.xd[leaf.index].start, lay.xd[leaf.index].stop)]
-            if not self.fused.continuous_part_reads(held, xd, columns):
+            if not fused.continuous_part_reads(held, xd, columns):
                 out.add(r)
         return frozenset(out)
 
