@@ -180,7 +180,7 @@ class Simulator:
         #: Nothing happens between sample hits (no continuous state, no signal that
         #: depends on time, no events or delays): the run goes from hit to hit.
         self.holds_between_hits = bool(
-            self.constant_between_events and not self.has_events and not lay.delays
+            self.constant_between_events and not self.has_events and not lay.delays and not options.whole_run
         )
         self.result = SimulationResult(flat, lay)
         self.result.engine = self.engine.name
@@ -379,8 +379,9 @@ class Simulator:
 
     def _unread_rates(self) -> frozenset[int]:
         lay, flat = self.layout, self.flat
-        if self.has_events or not lay.nx or self.options.record_nodes == "all" or not compiled_available(self.diagram):
-            return frozenset()
+        if (self.has_events or not lay.nx or self.options.record_nodes == "all" or self.options.whole_run
+                or not compiled_available(self.diagram)):
+            return frozenset()  # (a whole run is compiled with one interval per hit)
         # decided on the fused graph on either engine, so both record the same points
         fused = self.fused or _cached(self.diagram, ("fused", lay.nodes), lambda: FusedSystem(flat, lay))
         columns = self.engine.delayed_columns

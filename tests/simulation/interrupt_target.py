@@ -43,7 +43,7 @@ def main(path, log):
         b.connect(z.output("y"), lg.input("u"))
     d = b.build()
     options = dict(whole_run=True, step_s=1e-3, jit=False) if path == "rk4" else dict(engine=path)
-    stop = 150.0 if path == "rk4" else 500.0
+    stop = 40.0 if path == "rk4" else 500.0  # the whole run: one compiled call of a few tenths of a second
     if path == "rk4":
         simulate(d, stop, **options)  # trace once, so the interrupted run is the run itself
     print("started", flush=True)
