@@ -56,7 +56,9 @@ def quiet_numpy() -> Any:
 def all_finite(a: np.ndarray) -> bool:
     """Whether every element of ``a`` is finite (quick for the short vectors of blocks)."""
     if a.size <= 32:
-        return all(map(math.isfinite, a.ravel().tolist()))
+        total = sum(a.ravel().tolist())
+        if total - total == 0.0:  # a finite sum: every element is finite
+            return True
     return bool(np.isfinite(a).all())
 
 

@@ -47,6 +47,9 @@ class BufferedFunction:
         self._in_shapes = [fn.size_in(i) for i in range(fn.n_in())]
         self._out_index = [fn.index_out(n) for n in names]
         self._out_shapes = [fn.size_out(j) for j in self._out_index]
+        #: Whether every input and output is a vector (the common case: filled and copied directly).
+        self._vectors_in = all(r == 1 or c == 1 for r, c in self._in_shapes)
+        self._columns_out = all(c == 1 for _, c in self._out_shapes)
         self._local = threading.local()
 
     def _buffers(self) -> tuple[Any, Any, list[np.ndarray], list[np.ndarray]]:
@@ -72,6 +75,17 @@ class BufferedFunction:
         """Evaluate at ``args`` (in the function's input order) and the ``named``
         inputs; the results. An input never given stays zero."""
         _, evaluate, ins, outs = self._buffers()
+        if self._vectors_in and not named:
+            try:
+                for target, a in zip(ins, args):
+                    target[:] = a  # scalars, 1-D arrays and (1, n) rows
+            except ValueError:
+                for i, a in enumerate(args):
+                    _fill(ins[i], a, self._in_shapes[i])
+            evaluate()
+            if self._columns_out:
+                return tuple([o.copy() for o in outs])
+            return tuple(o.copy() if c == 1 else o.reshape(c, r).T.copy() for o, (r, c) in zip(outs, self._out_shapes))
         for i, a in enumerate(args):
             _fill(ins[i], a, self._in_shapes[i])
         for n, a in named.items():

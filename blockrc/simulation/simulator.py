@@ -788,7 +788,8 @@ class NumericBackend:
             sig = self._hit_partly_fused(t, hitting, hist)
         if sig is None:
             sig = self._hit_numeric(t, hitting, hist)
-        st.hit_rates = st.hit_rates | hitting
+        if not hitting <= st.hit_rates:
+            st.hit_rates = st.hit_rates | hitting
         return sig
 
     def _hit_partly_fused(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> Optional[np.ndarray]:
@@ -809,7 +810,8 @@ class NumericBackend:
             num.output(port, t, _EMPTY, xd[xs], unknown, p[ps], res[li] if res else None)
             for num, port, li, xs, ps, unknown in outputs
         ]
-        sig, xd_next, held = fn(t, st.xc, xd, st.held, hist, p, st.ext, np.concatenate(given) if given else _EMPTY)
+        given_values = given[0] if len(given) == 1 else np.concatenate(given) if given else _EMPTY
+        sig, xd_next, held = fn(t, st.xc, xd, st.held, hist, p, st.ext, given_values)
         if not (all_finite(sig) and all_finite(xd_next)):
             return None
         st.held = held  # the outputs of this hit stand even if an update ends the run

@@ -394,7 +394,7 @@ class FmuInstance:
 
     def fail_non_finite(self, function: str, values: np.ndarray, what: str, time: float) -> None:
         """Release the instance and raise if ``values`` has NaN or infinity."""
-        total = float(values.sum())
+        total = sum(values.ravel().tolist()) if values.size <= 32 else float(values.sum())  # (Python's sum: quicker for a few)
         if total - total == 0.0 or np.isfinite(values).all():  # a finite sum: every value is finite
             return
         self._h.release()
