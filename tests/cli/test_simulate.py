@@ -216,3 +216,17 @@ def test_every_registered_command_module_follows_the_protocol():
         assert isinstance(module.HELP, str) and module.HELP, name
         assert callable(module.add_arguments) and callable(module.run), name
         assert isinstance(module.MODEL_OPTIONS, bool), name
+
+
+def test_output_interval_writes_results_on_a_uniform_grid(tmp_path, demo_run, capsys):
+    _, every = demo_run
+    _, all_rows = read_csv(every / "results.csv")
+    assert main(["simulate", str(DEMO), "--out", str(tmp_path), "--output-interval-s", "0.5"]) == 0
+    _, grid = read_csv(tmp_path / "results.csv")
+    assert np.array_equal(grid["time"], np.arange(7) * 0.5)  # 0, 0.5, ..., 3 (the stop time)
+    # each row holds the value just after any hit there: the last recorded sample at that instant
+    for t, y in zip(grid["time"], grid["y"]):
+        assert y == all_rows["y"][np.flatnonzero(all_rows["time"] == t)[-1]]
+    assert main(["simulate", str(DEMO), "--out", str(tmp_path), "--output-interval-s", "-1"]) == 2
+    err = capsys.readouterr().err
+    assert "--output-interval-s" in err and "-1" in err
