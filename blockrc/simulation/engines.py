@@ -46,10 +46,10 @@ class IntervalData(NamedTuple):
 def delayed_columns(layout: Layout) -> np.ndarray:
     """Signal columns read by delays (their history needs every node of an interval)."""
     flat = layout.flat
-    cols: list[int] = []
+    cols: set[int] = set()
     for slot in layout.delays:
         sl = layout.signal[flat.leaves[slot.leaf].input_signals[slot.spec.port_index]]
-        cols.extend(c for c in range(sl.start, sl.stop) if c not in cols)
+        cols.update(range(sl.start, sl.stop))
     return np.array(sorted(cols), dtype=int)
 
 

@@ -393,14 +393,20 @@ class FusedSystem:
         """
         hitting = frozenset(hitting)
         if hitting not in self._events:
-            sig, held, xd = self._lower(hitting)
-            tag = "_".join(str(r) for r in sorted(hitting)) or "none"
-            args = [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext]
-            self._events[hitting] = self._function(
-                f"blockrc_event_{tag}", args, [_stack(sig), _stack(xd), _stack(held)],
-                ["t", "xc", "xd", "held", "hist", "p", "ext"], ["signals", "xd_next", "held_next"],
-            )
+            self._events[hitting] = self._hit_function("blockrc_event", hitting)
         return self._events[hitting]
+
+    def _hit_function(self, prefix: str, hitting: frozenset[int], given: Optional[dict[int, Any]] = None,
+                      given_sym: Any = None) -> ca.Function:
+        """``(t, xc, xd, held, hist, p, ext[, given]) -> (signals, xd_next, held_next)`` for a hit of ``hitting``."""
+        sig, held, xd = self._lower(hitting, given)
+        tag = "_".join(str(r) for r in sorted(hitting)) or "none"
+        args = [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext]
+        names = ["t", "xc", "xd", "held", "hist", "p", "ext"]
+        if given_sym is not None:
+            args, names = [*args, given_sym], [*names, "given"]
+        return self._function(f"{prefix}_{tag}", args, [_stack(sig), _stack(xd), _stack(held)], names,
+                              ["signals", "xd_next", "held_next"])
 
     def opaque_hit_fn(self, hitting: frozenset[int]) -> Optional[tuple[ca.Function, list[int]]]:
         """:meth:`event_fn` for a hit that involves non-symbolic periodic blocks.
@@ -429,14 +435,7 @@ class FusedSystem:
                     w = flat.signals[sid].width
                     given[sid] = given_sym[off:off + w]
                     off += w
-                sig, held, xd = self._lower(hitting, given)
-                tag = "_".join(str(r) for r in sorted(hitting)) or "none"
-                args = [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext, given_sym]
-                fn = self._function(
-                    f"blockrc_hit_{tag}", args, [_stack(sig), _stack(xd), _stack(held)],
-                    ["t", "xc", "xd", "held", "hist", "p", "ext", "given"], ["signals", "xd_next", "held_next"],
-                )
-                self._events[key] = (fn, sids)
+                self._events[key] = (self._hit_function("blockrc_hit", hitting, given, given_sym), sids)
         return self._events[key]
 
     @staticmethod

@@ -186,9 +186,13 @@ class Simulator:
         self.result.engine = self.engine.name
         self.result.recorded = recorded_signals(flat, options.record)
         self._state: Optional[RunState] = None
+        #: The longest integration interval [s].
+        self._max_interval = max_interval_s(lay, options)
+        #: The rates whose hits end integration intervals.
+        self._interval_rates = [r for r in range(len(flat.rates)) if r not in self.unread_rates]
         #: The fastest sample period under FAST_RATE_FRACTION of the longest interval
         #: (intervals it bounds are recorded by their ends), or inf.
-        fast = FAST_RATE_FRACTION * max_interval_s(lay, options)
+        fast = FAST_RATE_FRACTION * self._max_interval
         self._fast_period_s = min((float(r.period) for r in flat.rates if float(r.period) < fast), default=math.inf)
         self._closed = False
         self._finalizer: Optional[weakref.finalize] = None
@@ -350,13 +354,10 @@ class Simulator:
         clock = self.flat.clock
         tb = stop
         if st.next_tick is not None:
-            inner = self.unread_rates
-            if not inner:
+            if not self.unread_rates:
                 tb = min(tb, clock.to_time(st.next_tick))
-            else:  # the hits of inner rates are processed inside the interval
-                ticks = [clock.next_hit(r, st.next_tick) for r in range(len(self.flat.rates)) if r not in inner]
-                if ticks:
-                    tb = min(tb, clock.to_time(min(ticks)))
+            elif self._interval_rates:  # the hits of the unread rates are processed inside the interval
+                tb = min(tb, clock.to_time(min(clock.next_hit(r, st.next_tick) for r in self._interval_rates)))
         if st.next_times.size:
             tb = min(tb, float(st.next_times.min()))
         tol = INSTANT_TOLERANCE * max(1.0, abs(t))
@@ -445,16 +446,14 @@ class Simulator:
         kept = (times[[0, -1]], xs[[0, -1]], sig[[0, -1]]) if ends else (times, xs, sig)
         inner = sig[:, self.engine.delayed_columns] if ends else sig
         if not (all_finite(kept[2]) and all_finite(inner) and all_finite(xs)):
-            self._diagnose(ta, tb, data)
-            raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
-        if st.final_point:  # the next interval starts with the same values
-            self.result.drop_last()
-            st.final_point = False
-        self.result.append(*kept)
-        st.xc = xs[-1].copy()
-        st.t = tb
-        st.events_done = False
-        self._extend_history(ta, tb, sig)
+            self.refuse_non_finite(ta, tb, data)
+        self.append_pieces([kept])
+        self._move_to(ta, tb, sig, xs[-1])
+
+    def refuse_non_finite(self, ta: float, tb: float, data: IntervalData) -> None:
+        """Raise :class:`NonFiniteValueError` for the interval ``[ta, tb]``, naming the block if it can."""
+        self._diagnose(ta, tb, data)
+        raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
 
     def accept_pieces(
         self, ta: float, tb: float, sig: np.ndarray, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]], x_end: np.ndarray,
@@ -462,28 +461,32 @@ class Simulator:
         """Record an integrated interval that inner sample hits cut into ``pieces``
         (each ``(times, xc, signals)``) and move the run to its end; ``sig``: the
         interval's signals at its nodes (their delayed columns feed the history)."""
-        st = self.state
         self.record_pieces(pieces)
-        st.xc = x_end.copy()
-        st.t = tb
-        st.events_done = False
-        self._extend_history(ta, tb, sig)
+        self._move_to(ta, tb, sig, x_end)
 
     def record_pieces(self, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
         """Append recorded pieces to the result (refusing NaN or inf)."""
-        st = self.state
         for times, xs, sig in pieces:
             if not (all_finite(sig) and all_finite(xs)):
                 raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{times[0]!r}, {times[-1]!r}] s")
-        if pieces and st.final_point:
+        self.append_pieces(pieces)
+
+    def append_pieces(self, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
+        """Append ``(times, xc, signals)`` pieces to the result, replacing a final point they continue."""
+        st = self.state
+        if pieces and st.final_point:  # the next interval starts with the same values
             self.result.drop_last()
             st.final_point = False
         for piece in pieces:
             self.result.append(*piece)
 
-    def _extend_history(self, ta: float, tb: float, sig: np.ndarray) -> None:
-        """Add the interval ``[ta, tb]`` (signals ``sig`` at its nodes) to every delay's history."""
+    def _move_to(self, ta: float, tb: float, sig: np.ndarray, x_end: np.ndarray) -> None:
+        """Move the run to the end ``tb`` of an accepted interval: its state and every delay's
+        history (``sig``: the interval's signals at its nodes)."""
         lay, st = self.layout, self.state
+        st.xc = x_end.copy()
+        st.t = tb
+        st.events_done = False
         for slot, track in zip(lay.delays, st.tracks):
             sid = self.flat.leaves[slot.leaf].input_signals[slot.spec.port_index]
             track.add(ta, tb, fit(sig[:, lay.signal[sid]]))
@@ -491,10 +494,6 @@ class Simulator:
             track.forget_before(tb - 2 * slot.spec.delay_s)
 
     # ------------------------------------------------------------ set-up
-    @property
-    def _max_interval(self) -> float:
-        return max_interval_s(self.layout, self.options)
-
     def _fresh_state(self, t: float, xc: np.ndarray, xd: np.ndarray, p: np.ndarray, ext: np.ndarray) -> RunState:
         lay, flat = self.layout, self.flat
         clock = flat.clock
@@ -716,13 +715,13 @@ class NumericBackend:
         """Integrate ``[ta, tb]`` once and process the hits inside it (rates the
         continuous part does not read, :attr:`Simulator.unread_rates`): each at the
         state interpolated from the interval's nodes, the run recorded by pieces
-        from hit to hit (their ends)."""
+        from hit to hit (their ends and the interval's nodes inside them)."""
         sim = self.sim
         st, clock, engine = sim.state, sim.flat.clock, sim.engine
         data = sim.interval_data(ta, tb)
         times, xs, sig = sim.integrate(ta, tb, data)
         if not (all_finite(xs) and all_finite(sig[:, engine.delayed_columns])):
-            sim.accept(ta, tb, data, times, xs, sig)  # raises, naming the block
+            sim.refuse_non_finite(ta, tb, data)
         coefs = fit(xs)
         pieces = []
         t_prev, x_prev, s_prev = ta, xs[0], sig[0]
@@ -865,16 +864,13 @@ class NumericBackend:
         signals just after the hit at ``t_k``, from ``ta`` until ``stop`` or an
         instant that is not a sample hit."""
         sim = self.sim
-        st, clock, result = sim.state, sim.flat.clock, sim.result
+        st, clock = sim.state, sim.flat.clock
         sig = self.signals_now()
         empty = np.zeros((2, 0))
         while True:
-            if st.final_point:  # the next interval starts with the same values
-                result.drop_last()
-                st.final_point = False
             rows = np.empty((2, sig.shape[0]))
             rows[:] = sig
-            result.append(np.array([ta, tb]), empty, rows)
+            sim.append_pieces([(np.array([ta, tb]), empty, rows)])
             st.t = tb
             st.events_done = False
             tick = st.next_tick
