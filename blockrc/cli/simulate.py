@@ -149,7 +149,7 @@ def run(args: argparse.Namespace, model_options: Sequence[str]) -> int:
     options = _options(args, diagram, signals)
     show_progress = (args.progress if args.progress is not None else True) and not options.whole_run
 
-    output_grid(None, diagram.flat, args.output_interval_s)  # a bad --output-interval-s is refused before the run
+    _check_output_interval(args.output_interval_s)  # refused before the run, not after it
     out = _output_folder(args.out if args.out is not None else Path("results") / model.stem)
     clock = _lap(steps, "build", clock)
 
@@ -266,7 +266,7 @@ class ProgressLines:
               f"about {left:.0f} s left", file=self.file, flush=True)
 
 
-def output_grid(result: Optional[SimulationResult], flat: FlatSystem, interval_s: Optional[float]) -> Optional[np.ndarray]:
+def output_grid(result: SimulationResult, flat: FlatSystem, interval_s: Optional[float]) -> Optional[np.ndarray]:
     """The instants of the rows of results.csv (None: every recorded sample).
 
     ``interval_s`` > 0 gives a grid with that step from the run's start, ending
@@ -275,10 +275,8 @@ def output_grid(result: Optional[SimulationResult], flat: FlatSystem, interval_s
     step is a multiple of the fastest sample period (so rows land on sample
     instants, just after them).
     """
-    if interval_s is not None and not (np.isfinite(interval_s) and interval_s >= 0):
-        raise CommandLineError("the output interval must be a number >= 0", option="--output-interval-s",
-                               expected="seconds between rows (0: every recorded sample)", found=interval_s)
-    if result is None or result.time.size == 0:
+    _check_output_interval(interval_s)
+    if result.time.size == 0:
         return None
     t = result.time
     start, end = float(t[0]), float(t[-1])
@@ -297,6 +295,12 @@ def output_grid(result: Optional[SimulationResult], flat: FlatSystem, interval_s
     n = int(np.floor((end - start) / step * (1 + 1e-12)))
     grid = start + step * np.arange(n + 1)
     return grid if grid[-1] >= end else np.append(grid, end)
+
+
+def _check_output_interval(interval_s: Optional[float]) -> None:
+    if interval_s is not None and not (np.isfinite(interval_s) and interval_s >= 0):
+        raise CommandLineError("the output interval must be a number >= 0", option="--output-interval-s",
+                               expected="seconds between rows (0: every recorded sample)", found=interval_s)
 
 
 def estimated_csv_bytes(result: SimulationResult, names: Sequence[str], sample_rows: int = 64) -> int:
