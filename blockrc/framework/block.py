@@ -192,6 +192,7 @@ class LeafBlock(Block):
         width: Union[int, SameAs] = 1,
         depends_on: Union[str, Sequence[str]] = "all",
         unit: Unit = None,
+        state_slice: Optional[slice] = None,
     ) -> OutputPort:
         """Declare an output port computed by ``callback(t, x, u, p)``.
 
@@ -203,6 +204,14 @@ class LeafBlock(Block):
         unit : str, SameAs, PerSecond, AnyInput or None
             The output's unit (``"rad"``), or ``SameAs("u")`` / ``PerSecond("u")`` /
             ``AnyInput()`` to derive it from the inputs' (``docs/blocks.md``, Units).
+        state_slice : slice, optional
+            For a periodic block without feedthrough on this output: the entries
+            of the block's discrete state the output equals after the block's
+            first sample hit (the callback must agree). Sample hits fused into
+            one compiled call read these entries instead of calling a
+            non-symbolic block's callback (``docs/blocks.md``, Outputs read from
+            the state). Checked against the state's size when the diagram is
+            built.
         """
         self._check_open("declare output")
         check_name(name, "port")
@@ -219,7 +228,9 @@ class LeafBlock(Block):
             if isinstance(depends_on, str):
                 depends_on = (depends_on,)
             deps = tuple(self._input_index(n) for n in depends_on)
-        port = OutputPort(name, len(self._outputs), width, callback, deps, unit)
+        if state_slice is not None:
+            state_slice = self._check_state_slice(name, state_slice, deps, width)
+        port = OutputPort(name, len(self._outputs), width, callback, deps, unit, state_slice)
         self._outputs.append(port)
         self._port_views.clear()
         return port
@@ -476,6 +487,28 @@ class LeafBlock(Block):
             if d.port_index == index:
                 return len(self._inputs) + k
         raise UnknownPortError("input has no delayed read declared", block=self.name, port=name)
+
+    def _check_state_slice(self, port: str, state_slice: Any, deps: tuple[int, ...], width: Any) -> slice:
+        """A contiguous ``slice(start, stop)`` of the discrete state for an output without feedthrough."""
+        ok = (isinstance(state_slice, slice) and state_slice.step in (None, 1)
+              and all(isinstance(v, (int, np.integer)) and v >= 0 for v in (state_slice.start, state_slice.stop))
+              and state_slice.stop > state_slice.start)
+        if not ok:
+            raise BlockDefinitionError(
+                "state_slice must be a slice(start, stop) of the discrete state", block=self.name, port=port,
+                expected="slice(start, stop) with 0 <= start < stop", found=repr(state_slice),
+            )
+        if deps:
+            raise BlockDefinitionError(
+                "an output read from the state cannot depend on the inputs", block=self.name, port=port,
+                expected="depends_on=()", found=f"depends on {[self._inputs[i].name for i in deps if i < len(self._inputs)]}",
+            )
+        if isinstance(width, int) and state_slice.stop - state_slice.start != width:
+            raise BlockDefinitionError(
+                "state_slice has the wrong size", block=self.name, port=port,
+                expected=f"{width} entries", found=f"slice({state_slice.start}, {state_slice.stop})",
+            )
+        return slice(int(state_slice.start), int(state_slice.stop))
 
     def _check_width(self, width: Any, port: str) -> int:
         if isinstance(width, tuple) and len(width) == 1:

@@ -8,7 +8,7 @@ in which output ports are evaluated.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Optional, Union, cast
+from typing import TYPE_CHECKING, Any, Optional, Union, cast
 
 import networkx as nx
 
@@ -280,6 +280,8 @@ class FlatSystem:
                     raise ShapeMismatchError("cannot infer the width of an output port", block=leaf.path, port=op.name,
                                              hint="give the width explicitly")
                 leaf.output_widths.append(w)
+                if op.state_slice is not None:
+                    _check_state_output(leaf, op, w)
             for wit in leaf.block.witnesses:
                 width = wit.width
                 leaf.witness_widths.append(
@@ -368,3 +370,16 @@ def classify(block: Block) -> str:
     if isinstance(st, ConstantSampleTime):
         return "constant"
     return "inherited"
+
+
+def _check_state_output(leaf: Leaf, port: Any, width: int) -> None:
+    """An output read from the state: a periodic block's, inside its discrete state, of the port's width."""
+    sl, size = port.state_slice, leaf.block.initial_discrete_state.size
+    start, stop, _ = sl.indices(size)
+    if not isinstance(leaf.block.sample_time, Periodic) or stop - start != width or sl.stop > size:
+        raise BlockDefinitionError(
+            "an output read from the state needs a periodic block and a slice of its discrete state",
+            block=leaf.path, port=port.name,
+            expected=f"{width} entr{'y' if width == 1 else 'ies'} of a discrete state of size {size} in a periodic block",
+            found=f"state_slice {sl.start}:{sl.stop} in a block with sample time {leaf.block.sample_time!r}",
+        )

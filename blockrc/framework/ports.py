@@ -73,6 +73,11 @@ class OutputPort:
         ones) of the inputs this output depends on directly (feedthrough).
     unit : str, SameAs, PerSecond, AnyInput or None
         The output's unit, or how it follows from the inputs' (see :data:`Unit`).
+    state_slice : slice or None
+        For a periodic block: the entries of its discrete state that the output
+        equals once the block has had its first sample hit (the callback must
+        give the same values). A fused sample hit then reads them from the state
+        instead of calling the callback.
     """
 
     name: str
@@ -81,6 +86,7 @@ class OutputPort:
     callback: Callable[..., Any]
     depends_on: tuple[int, ...]
     unit: Unit = None
+    state_slice: Optional[slice] = None
 
 
 @dataclass(frozen=True)

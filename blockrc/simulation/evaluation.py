@@ -412,7 +412,8 @@ class FusedSystem:
         """:meth:`event_fn` for a hit that involves non-symbolic periodic blocks.
 
         Their outputs are computed outside and passed in as the extra argument
-        ``given`` (the signals listed, concatenated), and their discrete updates
+        ``given`` (the signals listed, concatenated), except outputs declared
+        with a ``state_slice``, read from the discrete state; their discrete updates
         are left to the caller: ``f(t, xc, xd, held, hist, p, ext, given) ->
         (signals, xd_next, held_next)``. None when an output of such a block
         feeds through an input (it needs values the function computes).
@@ -428,15 +429,27 @@ class FusedSystem:
             if any(flat.leaves[flat.signals[sid].leaf].block.outputs[flat.signals[sid].port].depends_on for sid in sids):
                 self._events[key] = None
             else:
-                width = sum(flat.signals[sid].width for sid in sids)
+                lay = self.layout
+                from_state = {sid: self._state_output(sid) for sid in sids}
+                outside = [sid for sid in sids if from_state[sid] is None]
+                width = sum(flat.signals[sid].width for sid in outside)
                 given_sym = ca.SX.sym("given", width)
                 given, off = {}, 0
                 for sid in sids:
+                    if from_state[sid] is not None:  # read from the block's discrete state
+                        s = flat.signals[sid]
+                        given[sid] = self.xd[lay.xd[s.leaf]][from_state[sid]]
+                        continue
                     w = flat.signals[sid].width
                     given[sid] = given_sym[off:off + w]
                     off += w
-                self._events[key] = (self._hit_function("blockrc_hit", hitting, given, given_sym), sids)
+                self._events[key] = (self._hit_function("blockrc_hit", hitting, given, given_sym), outside)
         return self._events[key]
+
+    def _state_output(self, sid: int) -> Optional[slice]:
+        """The discrete-state entries signal ``sid`` is read from (``state_slice``), or None."""
+        s = self.flat.signals[sid]
+        return self.flat.leaves[s.leaf].block.outputs[s.port].state_slice
 
     @staticmethod
     def _function(name: str, args: list[Any], outs: list[Any], names: list[str], out_names: list[str]) -> ca.Function:

@@ -25,13 +25,15 @@ class Event(float):
     (True, 'state', 'top/ball')
     """
 
-    kind: str
-    block: Optional[str]
-    name: Optional[str]
+    # a sample instant (the most frequent record) keeps these class defaults and sets nothing
+    kind: str = "sample"
+    block: Optional[str] = None
+    name: Optional[str] = None
 
     def __new__(cls, time: float, kind: str = "sample", block: Optional[str] = None, name: Optional[str] = None) -> "Event":
         obj = super().__new__(cls, time)
-        obj.kind, obj.block, obj.name = kind, block, name
+        if kind != "sample" or block is not None or name is not None:
+            obj.kind, obj.block, obj.name = kind, block, name
         return obj
 
     @property
@@ -47,4 +49,11 @@ class Event(float):
         return f"Event({float(self)!r}, {self.kind!r}{where})"
 
 
-__all__ = ["Event"]
+def sample_event(time: float) -> Event:
+    """The record of a sample instant at ``time`` (``Event(time)``, made without the keyword handling)."""
+    return _new_float(Event, time)
+
+
+_new_float = float.__new__
+
+__all__ = ["Event", "sample_event"]

@@ -50,6 +50,8 @@ class BufferedFunction:
         #: Whether every input and output is a vector (the common case: filled and copied directly).
         self._vectors_in = all(r == 1 or c == 1 for r, c in self._in_shapes)
         self._columns_out = all(c == 1 for _, c in self._out_shapes)
+        #: The inputs with entries (an empty one is never copied).
+        self._sized_in = [i for i, (r, c) in enumerate(self._in_shapes) if r * c]
         self._local = threading.local()
 
     def _buffers(self) -> tuple[Any, Any, list[np.ndarray], list[np.ndarray]]:
@@ -75,10 +77,10 @@ class BufferedFunction:
         """Evaluate at ``args`` (in the function's input order) and the ``named``
         inputs; the results. An input never given stays zero."""
         _, evaluate, ins, outs = self._buffers()
-        if self._vectors_in and not named:
+        if self._vectors_in and not named and len(args) == len(ins):
             try:
-                for target, a in zip(ins, args):
-                    target[:] = a  # scalars, 1-D arrays and (1, n) rows
+                for i in self._sized_in:
+                    ins[i][:] = args[i]  # scalars, 1-D arrays and (1, n) rows
             except ValueError:
                 for i, a in enumerate(args):
                     _fill(ins[i], a, self._in_shapes[i])
@@ -88,6 +90,8 @@ class BufferedFunction:
             return tuple(o.copy() if c == 1 else o.reshape(c, r).T.copy() for o, (r, c) in zip(outs, self._out_shapes))
         for i, a in enumerate(args):
             _fill(ins[i], a, self._in_shapes[i])
+        for rest in ins[len(args):]:
+            rest[:] = 0.0
         for n, a in named.items():
             i = self.function.index_in(n)
             _fill(ins[i], a, self._in_shapes[i])

@@ -44,6 +44,7 @@ class SimulationResult:
         self._t: list[np.ndarray] = []
         self._x: list[np.ndarray] = []
         self._s: list[np.ndarray] = []
+        self._sizes: list[Any] = []  # the samples of each piece in a segment (an int: one piece)
         self._cache: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         self._piece_rows: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         #: Event instants [s]; a run interval by interval records each as an :class:`Event` (kind, block, name).
@@ -68,9 +69,24 @@ class SimulationResult:
         self._cache = self._piece_rows = None
 
     def append(self, times: np.ndarray, xc: np.ndarray, signals: np.ndarray) -> None:
+        """Append one piece: its samples' times, continuous states and signals (rows)."""
         self._t.append(times)
         self._x.append(xc)
         self._s.append(signals)
+        self._sizes.append(len(times))
+        self._cache = self._piece_rows = None
+
+    def append_steps(self, times: np.ndarray, signals: np.ndarray) -> None:
+        """Append ``len(signals)`` pieces that hold values (a diagram without continuous
+        state between sample hits): piece ``k`` is ``[times[k], times[k + 1]]`` with
+        ``signals[k]`` at both ends."""
+        n = len(signals)
+        if n == 0:
+            return
+        self._t.append(np.repeat(times, 2)[1:-1])
+        self._x.append(np.zeros((2 * n, self.layout.nx)))
+        self._s.append(np.repeat(signals, 2, axis=0))
+        self._sizes.append(np.full(n, 2))
         self._cache = self._piece_rows = None
 
     @property
@@ -80,7 +96,7 @@ class SimulationResult:
 
     def drop_last(self) -> None:
         """Remove the last recorded segment."""
-        for seq in (self._t, self._x, self._s):
+        for seq in (self._t, self._x, self._s, self._sizes):
             seq.pop()
         self._cache = self._piece_rows = None
 
@@ -246,7 +262,7 @@ class SimulationResult:
         inner = ~(at_start | at_end)
         for size in np.unique(sizes[idx[inner]]):  # pieces with ``size`` samples
             mask = inner & (sizes[idx] == size)
-            out[mask] = self._interpolate(sl, idx[mask], t[mask])
+            out[mask] = self._interpolate(sl, first_row, int(size), idx[mask], t[mask])
         out[at_start] = signals_all[first_row[idx[at_start]], sl]
         out[at_end] = signals_all[last_row[idx[at_end]], sl]
         return out
@@ -254,7 +270,7 @@ class SimulationResult:
     def _pieces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Row of the first and last sample of every recorded piece, and its size."""
         if self._piece_rows is None:
-            sizes = np.array([len(seg) for seg in self._t], dtype=int)
+            sizes = np.concatenate([np.atleast_1d(n) for n in self._sizes]).astype(int)
             last = np.cumsum(sizes) - 1
             self._piece_rows = (last - sizes + 1, last, sizes)
         return self._piece_rows
@@ -264,16 +280,19 @@ class SimulationResult:
         outputs = [n for n in self.output_names if self._is_recorded(self.flat.outputs[n])]
         return outputs + [s.name for s in self._kept() if s.leaf >= 0]
 
-    def _interpolate(self, sl: slice, pieces: np.ndarray, t: np.ndarray) -> np.ndarray:
-        """Signal columns ``sl`` at times ``t`` inside ``pieces`` (all of one size), by their Chebyshev series.
+    def _interpolate(self, sl: slice, first_row: np.ndarray, size: int, pieces: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Signal columns ``sl`` at times ``t`` inside ``pieces`` (all of ``size`` samples, the first at
+        ``first_row``), by their Chebyshev series.
 
         The same arithmetic as :func:`~blockrc.simulation.history.evaluate` (Clenshaw, as
         ``numpy.polynomial.chebyshev.chebval``), for all times at once.
         """
+        times_all, _, signals_all = self._arrays()
         used, where = np.unique(pieces, return_inverse=True)
-        coefs = np.array([fit(self._s[i][:, sl]) for i in used])[where]  # times x nodes x width
-        a = np.array([self._t[i][0] for i in used])[where][:, None]
-        b = np.array([self._t[i][-1] for i in used])[where][:, None]
+        rows = [signals_all[first_row[i]:first_row[i] + size, sl] for i in used]
+        coefs = np.array([fit(r) for r in rows])[where]  # times x nodes x width
+        a = times_all[first_row[used]][where][:, None]
+        b = times_all[first_row[used] + size - 1][where][:, None]
         x = (2.0 * t[:, None] - (a + b)) / (b - a)
         if coefs.shape[1] == 2:
             c0, c1 = coefs[:, 0], coefs[:, 1]
@@ -283,8 +302,8 @@ class SimulationResult:
             for i in range(3, coefs.shape[1] + 1):
                 c0, c1 = coefs[:, -i] - c1, c0 + c1 * x2
         values = c0 + c1 * x
-        firsts = np.array([self._s[i][0, sl] for i in used])[where]
-        flat = np.array([np.ptp(self._s[i][:, sl], axis=0) == 0 for i in used])[where]  # held signals stay exact
+        firsts = np.array([r[0] for r in rows])[where]
+        flat = np.array([np.ptp(r, axis=0) == 0 for r in rows])[where]  # held signals stay exact
         return np.where(flat, firsts, values)
 
     def to_numpy(self, names: Optional[Iterable[str]] = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:

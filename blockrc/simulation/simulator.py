@@ -46,7 +46,7 @@ from ..framework.sample_time import to_fraction
 from .block_functions import all_finite, quiet_numpy
 from .engines import CompiledEngine, InterpretedEngine, IntervalData
 from .evaluation import FusedSystem, NumericSystem
-from .event_record import Event
+from .event_record import Event, sample_event
 from .history import evaluate, fit
 from .interrupts import InterruptGuard
 from .options import FAST_RATE_FRACTION, SimulationOptions
@@ -766,7 +766,7 @@ class NumericBackend:
         hitting = self._one_rate or frozenset(r for r in rates if clock.hits(r, tick))
         hist = sim.history_vector(t, t) if sim.layout.delays else _EMPTY
         sig = self.sample_hit(t, hitting, hist)
-        sim.result.events.append(Event(t))
+        sim.result.events.append(sample_event(t))
         st.next_tick = clock.next_hit(0, tick + 1) if self._one_rate else min(clock.next_hit(r, tick + 1) for r in rates)
         return sig
 
@@ -814,8 +814,8 @@ class NumericBackend:
         if not (all_finite(sig) and all_finite(xd_next)):
             return None
         st.held = held  # the outputs of this hit stand even if an update ends the run
-        for num, li, xs, ps in updates:
-            u = sim.numeric.leaf_inputs(li, t, sig, hist)
+        for num, li, xs, ps, columns in updates:
+            u = [sig[c] for c in columns] if columns is not None else sim.numeric.leaf_inputs(li, t, sig, hist)
             xd_next[xs] = num.update(t, _EMPTY, xd[xs], u, p[ps], res[li] if res else None)
         st.xd = xd_next
         return sig
@@ -836,7 +836,12 @@ class NumericBackend:
             widths = list(leaf.input_widths) + [leaf.input_widths[d.port_index] for d in leaf.block.delayed_inputs]
             unknown = tuple(np.full(w, np.nan) for w in widths)
             outputs.append((sim.numeric.leaves[s.leaf], s.port, s.leaf, lay.xd[s.leaf], lay.params[s.leaf], unknown))
-        updates = [(sim.numeric.leaves[li], li, lay.xd[li], lay.params[li]) for li in leaves]
+        updates = []
+        for li in leaves:
+            leaf = sim.flat.leaves[li]
+            # the inputs' columns of the signals (None: it reads delayed inputs too, from the history)
+            columns = None if leaf.block.delayed_inputs else [lay.signal[sid] for sid in leaf.input_signals]
+            updates.append((sim.numeric.leaves[li], li, lay.xd[li], lay.params[li], columns))
         return fn, outputs, updates
 
     def _hit_numeric(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
@@ -864,23 +869,27 @@ class NumericBackend:
         signals just after the hit at ``t_k``, from ``ta`` until ``stop`` or an
         instant that is not a sample hit."""
         sim = self.sim
-        st, clock = sim.state, sim.flat.clock
+        st, to_time = sim.state, sim.flat.clock.to_time
         sig = self.signals_now()
-        empty = np.zeros((2, 0))
-        while True:
-            rows = np.empty((2, sig.shape[0]))
-            rows[:] = sig
-            sim.append_pieces([(np.array([ta, tb]), empty, rows)])
-            st.t = tb
-            st.events_done = False
-            tick = st.next_tick
-            if tb >= stop or tick is None or clock.to_time(tick) != tb:
-                return
-            if guard is not None:
-                guard.check()
-            sig = self._hit(tick)
-            st.events_done = True
-            ta, tb = tb, min(stop, clock.to_time(st.next_tick)) if st.next_tick is not None else stop
+        sim.append_pieces([(np.array([ta, tb]), np.zeros((2, 0)), sig[None, :].repeat(2, axis=0))])  # (ends a final point)
+        times, values = [tb], []  # the intervals after the first, recorded at once when the loop ends
+        try:
+            while True:
+                st.t = tb
+                st.events_done = False
+                tick = st.next_tick
+                if tb >= stop or tick is None or to_time(tick) != tb:
+                    return
+                if guard is not None:
+                    guard.check()
+                sig = self._hit(tick)
+                st.events_done = True
+                tb = min(stop, to_time(st.next_tick)) if st.next_tick is not None else stop
+                times.append(tb)
+                values.append(sig)
+        finally:
+            if values:
+                sim.result.append_steps(np.array(times), np.array(values))
 
     def record_final(self, t: float, signals: np.ndarray) -> None:
         sim = self.sim

@@ -142,8 +142,10 @@ class CoSimulationFmu(FmuBlockBase):
         self.declare_discrete_state(np.concatenate([[0.0], y0]))
         for g in self.output_groups:
             feed = self._feed[g.name]
+            # without feedthrough an output is, after the first step, the values read after it (in the state)
             self.declare_output(g.name, self._output_callback(g.name, feed), width=g.width,
-                                depends_on=tuple(names[j] for j in feed))
+                                depends_on=tuple(names[j] for j in feed),
+                                state_slice=None if feed else self._out_slices[g.name])
         self.declare_periodic_update(self.period, self.offset, self._fmu_update)
 
     # ------------------------------------------------------------ callbacks
