@@ -68,11 +68,14 @@ class HistoryTrack:
     starts: list[float] = field(default_factory=list)
     pieces: list[tuple[float, float, Coefficients]] = field(default_factory=list)
     _vectors: dict[tuple[float, float], np.ndarray] = field(default_factory=dict, repr=False, compare=False)
+    #: Counts the changes of the recorded pieces (a reader's cache is valid while it stands).
+    revision: int = 0
 
     def add(self, a: float, b: float, coefs: Coefficients) -> None:
         """Append the piece [a, b] (must start at or after the last one's start)."""
         self.starts.append(a)
         self.pieces.append((a, b, coefs))
+        self.revision += 1
 
     def add_initial(self, a: float, b: float) -> None:
         """Append a piece sampled from the initial history function on [a, b]."""
@@ -93,6 +96,7 @@ class HistoryTrack:
         """Put ``pieces`` (same starts) in place of the recorded ones."""
         self.pieces[:] = pieces
         self._vectors.clear()
+        self.revision += 1
 
     def piece_at(self, t: float) -> tuple[float, float, Coefficients]:
         """The piece containing ``t`` (the last one starting at or before it)."""
@@ -105,13 +109,20 @@ class HistoryTrack:
 
     def parameter_vector(self, t_mid: float) -> np.ndarray:
         """``[a, b, coefficients (width-major)]`` of the piece at ``t_mid`` (made once per piece)."""
-        i = max(bisect.bisect_right(self.starts, t_mid) - 1, 0)
+        return self.parameter_vector_span(t_mid)[0]
+
+    def parameter_vector_span(self, t_mid: float) -> tuple[np.ndarray, float, float]:
+        """:meth:`parameter_vector` at ``t_mid`` and the times ``[lo, hi)`` where it is the same."""
+        starts = self.starts
+        i = max(bisect.bisect_right(starts, t_mid) - 1, 0)
         a, b, coefs = self.pieces[i]
         key = (a, b)
         vector = self._vectors.get(key)
         if vector is None:
             vector = self._vectors[key] = np.concatenate(([a, b], coefs.T.reshape(-1)))
-        return vector
+        lo = starts[i] if i > 0 else -np.inf
+        hi = starts[i + 1] if i + 1 < len(starts) else np.inf
+        return vector, lo, hi
 
     def forget_before(self, t: float) -> None:
         """Drop pieces that end before ``t`` (they can no longer be read)."""
@@ -123,6 +134,7 @@ class HistoryTrack:
                 self._vectors.pop((a, b), None)
             del self.pieces[:keep]
             del self.starts[:keep]
+            self.revision += 1
 
 
 def delayed_value_symbolic(t_delayed: Any, slot_params: Any, width: int, nodes: int) -> Any:

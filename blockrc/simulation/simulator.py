@@ -580,6 +580,8 @@ class NumericBackend:
         self._plans: dict[frozenset[int], Any] = {}
         #: The only rate's set, when the diagram has one rate (every hit is a hit of it).
         self._one_rate: Optional[frozenset[int]] = frozenset({0}) if len(sim.flat.rates) == 1 else None
+        #: The last history vector: (valid from, valid to, the tracks' revisions, vector, tracks).
+        self._history: Optional[tuple[float, float, list[int], np.ndarray, Any]] = None
 
     # ------------------------------------------------------------ start
     def start(self) -> None:
@@ -589,11 +591,25 @@ class NumericBackend:
         st.held = held_vector(sim.numeric, sim.layout, st.t, st.xd, st.p, st.resources or None)
 
     def history_vector(self, ta: float, tb: float) -> np.ndarray:
-        """The delay-history parameters for the interval ``[ta, tb]``."""
+        """The delay-history parameters for the interval ``[ta, tb]`` (the same array
+        while no delayed read moves to another piece and no history changes)."""
         sim = self.sim
+        tracks = sim.state.tracks
+        t_mid = 0.5 * (ta + tb)
+        revisions = [track.revision for track in tracks]
+        cached = self._history
+        if cached is not None and cached[0] < t_mid < cached[1] and cached[2] == revisions and cached[4] is tracks:
+            return cached[3]
         hist = np.zeros(sim.layout.n_history)
-        for slot, track in zip(sim.layout.delays, sim.state.tracks):
-            hist[slot.history] = track.parameter_vector(0.5 * (ta + tb) - slot.spec.delay_s)
+        lo, hi = -np.inf, np.inf
+        for slot, track in zip(sim.layout.delays, tracks):
+            delay = slot.spec.delay_s
+            hist[slot.history], a, b = track.parameter_vector_span(t_mid - delay)
+            lo, hi = max(lo, a + delay), min(hi, b + delay)
+        margin = 1e-14 * max(1.0, abs(t_mid))  # near a piece's end the next call looks again (rounding of t - delay)
+        lo, hi = lo + margin, hi - margin
+        hist.flags.writeable = False  # shared by the calls that get it
+        self._history = (lo, hi, revisions, hist, tracks)
         return hist
 
     # ------------------------------------------------------------ one instant
@@ -745,9 +761,13 @@ class NumericBackend:
             sk = [s_prev] + mid + [end]
             pieces.append((np.array(ts), np.array(xk), np.array(sk)))
 
+        hit_times = self._hit_times_before(tb)
+        at_hits = evaluate(ta, tb, coefs, hit_times) if len(hit_times) else xs[:0]  # the state at every hit, at once
+        k = 0
         try:
             while st.next_tick is not None and (tk := clock.to_time(st.next_tick)) < tb:
-                xk = evaluate(ta, tb, coefs, tk)
+                xk = at_hits[k] if k < len(hit_times) and hit_times[k] == tk else evaluate(ta, tb, coefs, tk)
+                k += 1
                 piece_to(tk, xk)
                 st.t, st.xc = tk, xk
                 s_prev = self._hit(st.next_tick)
@@ -757,6 +777,17 @@ class NumericBackend:
             raise
         piece_to(tb, xs[-1])
         sim.accept_pieces(ta, tb, sig, pieces, xs[-1])
+
+    def _hit_times_before(self, tb: float) -> np.ndarray:
+        """The instants of the coming sample hits before ``tb``."""
+        sim = self.sim
+        clock, tick = sim.flat.clock, sim.state.next_tick
+        rates = range(len(sim.flat.rates))
+        times = []
+        while tick is not None and (t := clock.to_time(tick)) < tb:
+            times.append(t)
+            tick = min(clock.next_hit(r, tick + 1) for r in rates)
+        return np.array(times)
 
     def _hit(self, tick: int) -> np.ndarray:
         sim = self.sim
