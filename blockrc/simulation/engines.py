@@ -86,6 +86,7 @@ class CompiledEngine:
         rhs = ca.Function("blockrc_rhs", [tau, fused.xc, par], [h * xdot], ["t", "x", "p"], ["ode"])
         self._event_fns: Optional[tuple[ca.Function, ca.Function, ca.Function]] = None
         self._witness_maps: dict[int, BufferedFunction] = {}
+        self._point_maps: dict[int, BufferedFunction] = {}
         if options.jit and method != "rk4":  # rk4 runs compile their own whole-run function
             rhs, _, signals_map = compile_functions([rhs, rhs.jacobian(), signals_map], self._stem)
         self.signals_map = signals_map
@@ -154,6 +155,21 @@ class CompiledEngine:
         """Every signal at ``t`` for the continuous state ``x``."""
         (sig,) = self._signals_at_point(t, x, data.xd, data.held, data.hist, data.p, data.ext)
         return sig
+
+    def signals_at_points(
+        self, times: np.ndarray, xs: np.ndarray, xds: np.ndarray, helds: np.ndarray, data: IntervalData,
+    ) -> np.ndarray:
+        """Every signal at each of several points (rows: the times, continuous and
+        discrete states and held outputs), in one call; the history, parameters and
+        inputs of ``data``."""
+        n = len(times)
+        fn = self._point_maps.get(n)
+        if fn is None:
+            # the history, parameters and external inputs are shared by the points (not mapped)
+            mapped = self.fused.signals_fn.map(n, [False] * 4 + [True] * 3, [False])
+            fn = self._point_maps[n] = BufferedFunction(mapped)
+        (sig,) = fn(times, xs.T, xds.T, helds.T, data.hist, data.p, data.ext)
+        return sig.T
 
     def integrator_stats(self) -> dict[str, Any]:
         """CVODES statistics of the last interval integrated in this thread (``nsteps``, ...)."""
@@ -323,6 +339,15 @@ class InterpretedEngine:
 
     def signals_at(self, t: float, x: np.ndarray, data: IntervalData) -> np.ndarray:
         return self.numeric.signals(t, x, self._xd_list(data.xd), data.held, data.hist, data.p, data.ext, res=data.res)
+
+    def signals_at_points(
+        self, times: np.ndarray, xs: np.ndarray, xds: np.ndarray, helds: np.ndarray, data: IntervalData,
+    ) -> np.ndarray:
+        """Every signal at each of several points (see :meth:`CompiledEngine.signals_at_points`)."""
+        return np.array([
+            self.signals_at(t, x, IntervalData(xd, held, data.hist, data.p, data.ext, data.res))
+            for t, x, xd, held in zip(times, xs, xds, helds)
+        ]).reshape(len(times), -1)
 
     def integrate(self, ta: float, tb: float, xc0: np.ndarray, data: IntervalData, ends_only: bool = False) -> Interval:
         """The interval's nodes, states and signals (at every node: ``ends_only``

@@ -68,12 +68,13 @@ class SimulationResult:
         self._columns, self._width = columns, off
         self._cache = self._piece_rows = None
 
-    def append(self, times: np.ndarray, xc: np.ndarray, signals: np.ndarray) -> None:
-        """Append one piece: its samples' times, continuous states and signals (rows)."""
+    def append(self, times: np.ndarray, xc: np.ndarray, signals: np.ndarray, sizes: Optional[np.ndarray] = None) -> None:
+        """Append one piece: its samples' times, continuous states and signals (rows);
+        or consecutive pieces of ``sizes`` samples each."""
         self._t.append(times)
         self._x.append(xc)
         self._s.append(signals)
-        self._sizes.append(len(times))
+        self._sizes.append(len(times) if sizes is None else sizes)
         self._cache = self._piece_rows = None
 
     def append_steps(self, times: np.ndarray, signals: np.ndarray) -> None:

@@ -49,6 +49,7 @@ from .evaluation import FusedSystem, NumericSystem
 from .event_record import Event, sample_event
 from .history import evaluate, fit
 from .interrupts import InterruptGuard
+from .piece_rows import PieceRows
 from .options import FAST_RATE_FRACTION, SimulationOptions
 from .recording import recorded_signals
 from .result import SimulationResult
@@ -448,28 +449,24 @@ class Simulator:
         if not (all_finite(kept[2]) and all_finite(inner) and all_finite(xs)):
             self.refuse_non_finite(ta, tb, data)
         self.append_pieces([kept])
-        self._move_to(ta, tb, sig, xs[-1])
+        self.move_to(ta, tb, sig, xs[-1])
 
     def refuse_non_finite(self, ta: float, tb: float, data: IntervalData) -> None:
         """Raise :class:`NonFiniteValueError` for the interval ``[ta, tb]``, naming the block if it can."""
         self._diagnose(ta, tb, data)
         raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{ta!r}, {tb!r}] s")
 
-    def accept_pieces(
-        self, ta: float, tb: float, sig: np.ndarray, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]], x_end: np.ndarray,
-    ) -> None:
-        """Record an integrated interval that inner sample hits cut into ``pieces``
-        (each ``(times, xc, signals)``) and move the run to its end; ``sig``: the
-        interval's signals at its nodes (their delayed columns feed the history)."""
-        self.record_pieces(pieces)
-        self._move_to(ta, tb, sig, x_end)
-
-    def record_pieces(self, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
-        """Append recorded pieces to the result (refusing NaN or inf)."""
-        for times, xs, sig in pieces:
-            if not (all_finite(sig) and all_finite(xs)):
-                raise NonFiniteValueError("a signal became NaN or infinite", time=f"in [{times[0]!r}, {times[-1]!r}] s")
-        self.append_pieces(pieces)
+    def record_rows(self, times: np.ndarray, xs: np.ndarray, sig: np.ndarray, sizes: np.ndarray) -> None:
+        """Append consecutive pieces (``sizes`` rows each) to the result, refusing NaN or inf."""
+        if not len(sizes):
+            return
+        if not (bool(np.isfinite(sig).all()) and bool(np.isfinite(xs).all())):
+            bad = int(np.flatnonzero(~np.isfinite(sig).all(axis=1) | ~np.isfinite(xs).all(axis=1))[0])
+            raise NonFiniteValueError("a signal became NaN or infinite", time=f"at {float(times[bad])!r} s")
+        if self.state.final_point:  # the next interval starts with the same values
+            self.result.drop_last()
+            self.state.final_point = False
+        self.result.append(times, xs, sig, sizes)
 
     def append_pieces(self, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
         """Append ``(times, xc, signals)`` pieces to the result, replacing a final point they continue."""
@@ -480,7 +477,7 @@ class Simulator:
         for piece in pieces:
             self.result.append(*piece)
 
-    def _move_to(self, ta: float, tb: float, sig: np.ndarray, x_end: np.ndarray) -> None:
+    def move_to(self, ta: float, tb: float, sig: np.ndarray, x_end: np.ndarray) -> None:
         """Move the run to the end ``tb`` of an accepted interval: its state and every delay's
         history (``sig``: the interval's signals at its nodes)."""
         lay, st = self.layout, self.state
@@ -739,27 +736,28 @@ class NumericBackend:
         if not (all_finite(xs) and all_finite(sig[:, engine.delayed_columns])):
             sim.refuse_non_finite(ta, tb, data)
         coefs = fit(xs)
-        pieces = []
-        t_prev, x_prev, s_prev = ta, xs[0], sig[0]
+        rows = PieceRows()
+        rows.add(ta, xs[0], sig[0])
+        t_prev = ta
         node = 1  # the next of the interval's nodes not yet recorded
         hit_before = False
 
         def piece_to(t_end: float, x_end: np.ndarray) -> None:
-            """The piece from the last hit to ``t_end``: its ends and the interval's nodes inside it."""
+            """The piece from the last hit to ``t_end``: its ends and the interval's nodes inside it.
+            Before the first hit the interval's own signals hold; after it, the ones with the new held values."""
             nonlocal node
-            now = IntervalData(st.xd, st.held, data.hist, st.p, st.ext, data.res)
-            inner = []
             while node < len(times) - 1 and times[node] < t_end:
                 if times[node] > t_prev:
-                    inner.append(node)
+                    if hit_before:
+                        rows.add(float(times[node]), xs[node], None, st.xd, st.held)
+                    else:
+                        rows.add(float(times[node]), xs[node], sig[node])
                 node += 1
-            ts = [t_prev] + [float(times[j]) for j in inner] + [t_end]
-            xk = [x_prev] + [xs[j] for j in inner] + [x_end]
-            # before the first hit the interval's own signals hold; after it, the new held values
-            mid = [engine.signals_at(times[j], xs[j], now) if hit_before else sig[j] for j in inner]
-            end = sig[-1] if (t_end == tb and not hit_before) else engine.signals_at(t_end, x_end, now)
-            sk = [s_prev] + mid + [end]
-            pieces.append((np.array(ts), np.array(xk), np.array(sk)))
+            if t_end == tb and not hit_before:
+                rows.add(t_end, x_end, sig[-1])
+            else:
+                rows.add(t_end, x_end, None, st.xd, st.held)
+            rows.end_piece()
 
         hit_times = self._hit_times_before(tb)
         at_hits = evaluate(ta, tb, coefs, hit_times) if len(hit_times) else xs[:0]  # the state at every hit, at once
@@ -770,13 +768,14 @@ class NumericBackend:
                 k += 1
                 piece_to(tk, xk)
                 st.t, st.xc = tk, xk
-                s_prev = self._hit(st.next_tick)
-                t_prev, x_prev, hit_before = tk, xk, True
+                rows.add(tk, xk, self._hit(st.next_tick))  # the next piece starts just after the hit
+                t_prev, hit_before = tk, True
         except SimulationTerminated:
-            sim.record_pieces(pieces)  # the run up to the hit that ended it
+            sim.record_rows(*rows.arrays(engine, data))  # the run up to the hit that ended it
             raise
         piece_to(tb, xs[-1])
-        sim.accept_pieces(ta, tb, sig, pieces, xs[-1])
+        sim.record_rows(*rows.arrays(engine, data))
+        sim.move_to(ta, tb, sig, xs[-1])
 
     def _hit_times_before(self, tb: float) -> np.ndarray:
         """The instants of the coming sample hits before ``tb``."""
