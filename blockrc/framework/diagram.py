@@ -8,7 +8,7 @@ it to another builder to nest it; block paths are then ``outer/inner/leaf``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Optional, Union
+from typing import TYPE_CHECKING, Any, Callable, Optional, Union
 
 from ..errors import (
     DiagramError,
@@ -58,12 +58,29 @@ class Diagram(Block):
         self._exported_inputs = dict(exported_inputs)
         self._exported_outputs = dict(exported_outputs)
         self._flat: Optional["FlatSystem"] = None
+        self._derived: dict[Any, Any] = {}
         self._frozen = True
 
     def __setattr__(self, key: str, value: Any) -> None:
         if getattr(self, "_frozen", False) and key != "_flat":
             raise AttributeError(f"diagram {self.name!r} is immutable; build a new one")
         object.__setattr__(self, key, value)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # what was derived (compiled functions and the like) is made again where it is used
+        return {**self.__dict__, "_derived": {}}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+
+    def derived(self, key: Any, make: Callable[[], Any]) -> Any:
+        """A value derived from this diagram (e.g. the simulator's numeric functions):
+        ``make()`` the first time ``key`` is asked for, then the same object. It is
+        kept as long as the diagram and is not part of a copy or pickle."""
+        store = self._derived
+        if key not in store:
+            store[key] = make()
+        return store[key]
 
     @property
     def blocks(self) -> tuple[Block, ...]:

@@ -57,15 +57,9 @@ from .run_state import RunState
 from .start_up import INSTANT_TOLERANCE, held_vector, initial_history, max_interval_s
 from .zero_crossing import crossed, first_crossing, locate, polynomial_guess, settle_signs
 
-#: Derived, immutable artefacts per diagram (numeric functions, fused graphs).
-_CACHE: "weakref.WeakKeyDictionary[Diagram, dict[Any, Any]]" = weakref.WeakKeyDictionary()
-
-
 def _cached(diagram: Diagram, key: Any, make: Any) -> Any:
-    store = _CACHE.setdefault(diagram, {})
-    if key not in store:
-        store[key] = make()
-    return store[key]
+    """Derived, immutable artefacts per diagram (numeric functions, fused graphs), kept with the diagram."""
+    return diagram.derived(("simulation", key), make)
 
 
 def compiled_available(diagram: Diagram) -> bool:

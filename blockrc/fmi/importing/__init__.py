@@ -17,11 +17,12 @@ from .archive import FmuArchive, open_fmu
 from .co_simulation import CoSimulationFmu
 from .errors import FmuRunError
 from .factory import fmu_block
-from .instance import live_instances
+from .instance import idle_libraries, live_instances
 from .model_exchange import ModelExchangeFmu
 
 __all__ = [
-    "CoSimulationFmu", "FmuArchive", "FmuRunError", "ModelExchangeFmu", "fmu_block", "live_instances", "open_fmu",
+    "CoSimulationFmu", "FmuArchive", "FmuRunError", "ModelExchangeFmu", "fmu_block", "idle_libraries", "live_instances",
+    "open_fmu",
 ]
 
 #: Names that moved to the paper's package (kept one release, with a warning).

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import ctypes
 import itertools
+import threading
 import weakref
 from typing import Any, Callable, Optional, Sequence
 
@@ -56,6 +57,62 @@ _LIVE: set[int] = set()
 _NUMBERS = itertools.count(1)
 #: Open instances per (FMU file, interface), for ``canBeInstantiatedOnlyOncePerProcess``.
 _OPEN_BY_FILE: dict[tuple[str, str], int] = {}
+
+
+#: FMPy objects whose instance was freed, with their library still loaded, per
+#: (extracted folder, interface, model identifier): loading a library and its
+#: functions costs FMPy a few milliseconds, and each run makes its own instances.
+_IDLE: dict[tuple[str, str, str], list[Any]] = {}
+_IDLE_LOCK = threading.Lock()
+#: The most idle FMPy objects kept per FMU and interface.
+MAX_IDLE_LIBRARIES = 4
+
+
+def _loaded_fmu(major: int, kind: str, key: tuple[str, str, str], **arguments: Any) -> Any:
+    """An FMPy object for a new instance: an idle one of this FMU (its library loaded), or a new one."""
+    with _IDLE_LOCK:
+        idle = _IDLE.get(key)
+        fmu = idle.pop() if idle else None
+    if fmu is not None:
+        fmu.instanceName = arguments["instanceName"]
+        return fmu
+    return _CLASSES[(major, kind)](**arguments)
+
+
+_WATCHED: set[tuple[str, str, str]] = set()
+
+
+def _watch_archive(archive: Any, key: tuple[str, str, str]) -> None:
+    """Unload the idle libraries of ``key`` when ``archive`` (which owns the extracted folder) goes."""
+    with _IDLE_LOCK:
+        if key in _WATCHED:
+            return
+        _WATCHED.add(key)
+    weakref.finalize(archive, _drop_idle, key)
+
+
+def _drop_idle(key: tuple[str, str, str]) -> None:
+    with _IDLE_LOCK:
+        idle = _IDLE.pop(key, [])
+        _WATCHED.discard(key)
+    for fmu in idle:
+        try:
+            fmu.freeLibrary()
+        except Exception:  # noqa: BLE001 - unloading must not raise
+            pass
+
+
+def _free_keeping_library(fmu: Any, major: int, key: tuple[str, str, str]) -> None:
+    """``freeInstance`` with the library left loaded for the next instance (up to
+    :data:`MAX_IDLE_LIBRARIES` per FMU; beyond that it is unloaded, as FMPy does)."""
+    (fmu.fmi2FreeInstance if major == 2 else fmu.fmi3FreeInstance)(fmu.component)
+    fmu.component = None
+    with _IDLE_LOCK:
+        idle = _IDLE.setdefault(key, [])
+        if len(idle) < MAX_IDLE_LIBRARIES:
+            idle.append(fmu)
+            return
+    fmu.freeLibrary()
 
 
 #: Instance number -> WeakMethod recording its log messages (FMI 2).
@@ -102,14 +159,24 @@ def live_instances() -> int:
     return len(_LIVE)
 
 
+def idle_libraries() -> int:
+    """How many FMU libraries are kept loaded with no instance, ready for the next
+    one (at most :data:`MAX_IDLE_LIBRARIES` per FMU and interface; unloaded when
+    the FMU's archive is freed)."""
+    with _IDLE_LOCK:
+        return sum(len(v) for v in _IDLE.values())
+
+
 class _Handle:
     """The FMPy object and what may still be called on it (kept out of FmuInstance
     so that a weakref finalizer can release it without keeping the wrapper alive)."""
 
-    def __init__(self, fmu: Any, number: int, key: tuple[str, str]) -> None:
+    def __init__(self, fmu: Any, number: int, key: tuple[str, str], major: int, library: tuple[str, str, str]) -> None:
         self.fmu = fmu
         self.number = number
         self.key = key
+        self.major = major
+        self.library = library  # where the FMPy object goes when its instance is freed
         _OPEN_BY_FILE[key] = _OPEN_BY_FILE.get(key, 0) + 1
         self.instantiated = False
         self.initialized = False
@@ -132,7 +199,7 @@ class _Handle:
             pass
         if free:
             try:
-                self.fmu.freeInstance()
+                _free_keeping_library(self.fmu, self.major, self.library)
             except Exception:  # noqa: BLE001
                 pass
 
@@ -275,8 +342,11 @@ class FmuInstance:
                 fmu=archive.label, hint="let the other run finish (or call block.close()) first",
             )
         number = next(_NUMBERS)
+        library = (str(unzip), kind, archive.model_identifier(kind))
+        _watch_archive(archive, library)
         try:
-            fmu = _CLASSES[(self.major, kind)](
+            fmu = _loaded_fmu(
+                self.major, kind, library,
                 guid=md.guid if self.major == 2 else md.instantiationToken,
                 unzipDirectory=unzip,
                 modelIdentifier=archive.model_identifier(kind),
@@ -286,7 +356,7 @@ class FmuInstance:
             raise FmuError(
                 "the FMU's binary could not be loaded", block=block, fmu=archive.label, found=str(exc)[:300],
             ) from exc
-        self._h = _Handle(fmu, number, key)
+        self._h = _Handle(fmu, number, key, self.major, library)
         weakref.finalize(self, self._h.release)
         _LIVE.add(number)
         self.time = float("nan")
