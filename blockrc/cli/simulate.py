@@ -325,7 +325,7 @@ def summary(run: Run) -> str:
         f"timing    {_timing_summary(flat)}",
         f"engine    {result.engine} ({_integrator(run.options)})",
         f"run       {result.time[0]:g} .. {run.stop_time:g} s: {len(result.time)} samples, "
-        f"{len(result.events)} sample instants",
+        f"{len(result.sample_instants)} sample instants",
         f"wall time {run.total_s:.3f} s since the command started ({format_steps(run.steps_s)})",
     ]
     if run.signals:

@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import DiagramError, ParameterError, UnknownPortError
 from ..framework.flat import FlatSystem
 from ..framework.layout import Layout
+from .event_record import Event, sample_event
 from .history import evaluate, fit
 
 
@@ -47,13 +48,59 @@ class SimulationResult:
         self._sizes: list[Any] = []  # the samples of each piece in a segment (an int: one piece)
         self._cache: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
         self._piece_rows: Optional[tuple[np.ndarray, np.ndarray, np.ndarray]] = None
-        #: Event instants [s]; a run interval by interval records each as an :class:`Event` (kind, block, name).
-        self.events: list[float] = []
+        self._samples: list[float] = []  # the sample instants [s], in order
+        self._named: list[tuple[int, Event]] = []  # (sample instants before it, a block's event)
+        self._events: Optional[list[float]] = None  # the merged list, made when asked for
         self.engine = ""
         #: Ids of the recorded signals (``SimulationOptions.record``); None: every signal.
         self.recorded: Optional[tuple[int, ...]] = None
         self._columns: list[slice] = layout.signal  # where each signal is in the appended arrays
         self._width = layout.n_signals
+
+    # ------------------------------------------------------------ events
+    @property
+    def events(self) -> list[float]:
+        """The processed events in order: each an :class:`Event` (a float, its time
+        [s], with ``kind`` "sample", "time" or "state", and the ``block`` and
+        ``name`` of a block's event)."""
+        if self._events is None:
+            merged: list[float] = []
+            done = 0
+            for before, event in self._named:
+                merged.extend(sample_event(t) for t in self._samples[done:before])
+                merged.append(event)
+                done = before
+            merged.extend(sample_event(t) for t in self._samples[done:])
+            self._events = merged
+        return self._events
+
+    @events.setter
+    def events(self, events: Iterable[float]) -> None:
+        self._samples, self._named, self._events = [], [], None
+        for e in events:
+            if isinstance(e, Event) and e.kind != "sample":
+                self.add_event(e)
+            else:
+                self.add_sample_instant(float(e))
+
+    @property
+    def sample_instants(self) -> np.ndarray:
+        """The sample instants of the run [s] (the events of kind "sample")."""
+        return np.array(self._samples)
+
+    def add_sample_instant(self, t: float) -> None:
+        """Record a sample instant (kept as a float: a run may have millions)."""
+        self._samples.append(t)
+        self._events = None
+
+    def add_event(self, event: Event) -> None:
+        """Record a block's time or state event."""
+        self._named.append((len(self._samples), event))
+        self._events = None
+
+    def recent_events(self, count: int) -> list[Event]:
+        """The last ``count`` events of blocks (time and state events), oldest first."""
+        return [e for _, e in self._named[-count:]]
 
     # ------------------------------------------------------------ recording
     def compact(self, recorded: tuple[int, ...]) -> None:

@@ -46,7 +46,7 @@ from ..framework.sample_time import to_fraction
 from .block_functions import all_finite, quiet_numpy
 from .engines import CompiledEngine, InterpretedEngine, IntervalData
 from .evaluation import FusedSystem, NumericSystem
-from .event_record import Event, sample_event
+from .event_record import Event
 from .history import evaluate, fit
 from .interrupts import InterruptGuard
 from .piece_rows import PieceRows
@@ -658,10 +658,10 @@ class NumericBackend:
         st.xc, st.xd = xc, xd
         for slot in lay.witnesses:
             if fired[slot.elements].any():
-                sim.result.events.append(Event(t, "state", sim.flat.leaves[slot.leaf].path, slot.spec.name))
+                sim.result.add_event(Event(t, "state", sim.flat.leaves[slot.leaf].path, slot.spec.name))
         for slot in lay.time_events:
             if timed[slot.index]:
-                sim.result.events.append(Event(t, "time", sim.flat.leaves[slot.leaf].path, slot.spec.name))
+                sim.result.add_event(Event(t, "time", sim.flat.leaves[slot.leaf].path, slot.spec.name))
 
     def _iterate(self, t: float) -> bool:
         """Fire the witness elements that crossed because of jumps at ``t`` until
@@ -709,7 +709,7 @@ class NumericBackend:
             st.short_gaps = 0
         st.last_state_event = t
         if st.short_gaps >= opts.zeno_events:
-            recent = [e for e in sim.result.events[-3 * opts.zeno_events:] if isinstance(e, Event) and e.kind == "state"]
+            recent = [e for e in sim.result.recent_events(3 * opts.zeno_events) if e.kind == "state"]
             blocks = sorted({f"{e.block}:{e.name}" for e in recent})
             raise ZenoError(
                 "state events accumulate (Zeno behaviour or chattering)", time=t,
@@ -790,7 +790,7 @@ class NumericBackend:
         hitting = self._one_rate or frozenset(r for r in rates if clock.hits(r, tick))
         hist = sim.history_vector(t, t) if sim.layout.delays else _EMPTY
         sig = self.sample_hit(t, hitting, hist)
-        sim.result.events.append(sample_event(t))
+        sim.result.add_sample_instant(t)
         st.next_tick = clock.next_hit(0, tick + 1) if self._one_rate else min(clock.next_hit(r, tick + 1) for r in rates)
         return sig
 

@@ -64,7 +64,6 @@ class _Tracer:
         self.plan = RunPlan(0.0, 0.0)
         self.sim = Simulator(diagram, None, options.with_(jit=False), backend=lambda sim: _PlanningBackend(sim, self))
         self.layout, self.flat, self.engine = self.sim.layout, self.sim.flat, self.sim.engine
-        self.sim.result.events = self.plan.events  # the scheduler appends event times here
         self._unit: Optional[Unit] = None
         self._pieces: list[int] = []
 
@@ -85,6 +84,7 @@ class _Tracer:
             self._pieces.append(len(track.pieces))
         while (span := sim.next_interval(stop)) is not None:
             sim.backend.interval(*span)
+        plan.events = list(sim.result.events)  # the instants the scheduler processed
 
     def open_unit(self, t: float) -> Unit:
         if self._unit is None:

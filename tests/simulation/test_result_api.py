@@ -99,3 +99,31 @@ def test_unknown_name_lists_the_outputs_and_the_nearest_block_outputs():
         r["nope"]
     with pytest.raises(UnknownPortError, match=r"nearest block outputs: .*\bx\.y"):
         r.sample("ramp/x.yy", [0.5])
+
+
+def test_events_list_the_sample_instants_and_the_blocks_events_in_order():
+    from blockrc import Step
+
+    b = DiagramBuilder("stepped")
+    step = b.add(Step("step", step_time_s=0.25, initial=0.0, final=1.0))
+    sampler = b.add(ZeroOrderHold("sampler", 0.1))
+    b.connect(step.output("y"), sampler.input("u"))
+    b.export_output(sampler.output("y"), "y")
+    d = b.build()
+    r = simulate(d, 0.5)
+    np.testing.assert_allclose(r.sample_instants, np.arange(6) * 0.1, rtol=0, atol=1e-15)
+    kinds = [(e.kind, round(float(e), 12)) for e in r.events]
+    assert kinds == [("sample", 0.0), ("sample", 0.1), ("sample", 0.2), ("time", 0.25), ("sample", 0.3),
+                     ("sample", 0.4), ("sample", 0.5)]
+    (timed,) = [e for e in r.events if e.kind == "time"]
+    assert timed.block == "stepped/step" and timed.name
+    again = simulate(d, 0.5)
+    again.events = list(r.events)  # set (as a whole run does): the same list
+    assert [(e.kind, round(float(e), 12)) for e in again.events] == kinds
+
+
+def test_a_whole_run_lists_its_sample_instants_as_events_too():
+    d = ramp()
+    r, whole = simulate(d, 0.5), simulate(d, 0.5, whole_run=True, step_s=0.05)
+    np.testing.assert_array_equal(whole.sample_instants, r.sample_instants)
+    assert [e.kind for e in whole.events] == ["sample"] * 6
