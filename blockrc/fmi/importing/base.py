@@ -13,6 +13,7 @@ run-time resources; they are created per run and kept in a
 
 from __future__ import annotations
 
+from types import MappingProxyType
 from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
@@ -151,6 +152,7 @@ class FmuBlockBase(LeafBlock):
             value = defaults[g.name]
             self.declare_parameter(g.name, value if g.width > 1 or len(g.variables) > 1 else value[0])
         self._runs = BlockRuns()
+        self._last_key: list[Any] = [None, b""]  # the parameter mapping last keyed, and its key
         self.declare_run_resource(self._runs.open, self._runs.close)
 
     # ------------------------------------------------------------ helpers
@@ -264,9 +266,16 @@ class FmuBlockBase(LeafBlock):
     def new_instance(self) -> FmuInstance:
         return FmuInstance(self.archive, self.kind, self.name)
 
-    @staticmethod
-    def parameter_key(p: Mapping[str, Any]) -> bytes:
-        return b"".join(np.asarray(p[k], dtype=float).tobytes() for k in sorted(p))
+    def parameter_key(self, p: Mapping[str, Any]) -> bytes:
+        """The values of the parameters ``p`` as one key (the same mapping object, as a
+        run passes its callbacks, is keyed once)."""
+        last = self._last_key
+        if last[0] is p:
+            return last[1]
+        key = b"".join(np.asarray(p[k], dtype=float).tobytes() for k in sorted(p))
+        if isinstance(p, MappingProxyType):  # read-only: its values cannot change under the key
+            self._last_key = [p, key]
+        return key
 
     def __deepcopy__(self, memo: dict[int, Any]) -> "FmuBlockBase":
         # The block is part of the immutable diagram: a deep copy of a diagram (or
