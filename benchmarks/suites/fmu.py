@@ -15,7 +15,9 @@ Rows:
 * ``me_lag`` -- (b) the lag's Model Exchange interface over 20 s at rtol 1e-8,
   FMPy with CVode at the same tolerance; agreement against the closed form.
 * ``fig2_cs`` -- (c) ``models/fig2_rc.py`` with the Co-Simulation arm FMU at
-  1 ms against the native run, over ``--fmu-stop-time`` (default one cycle, 4.5 s).
+  1 ms against the native run, over ``--fmu-stop-time`` (default one cycle, 4.5 s);
+  ``fmpy_plant_alone_s`` times ``fmpy.simulate_fmu`` stepping the arm alone with
+  the torque of that run (an input table, one row per step).
 
 For the CS rows, ``block_alone_s`` is the FMU block without the scheduler: its
 update callback called at the 20 000 hits in a plain loop (what the scheduler
@@ -204,8 +206,34 @@ def fig2_row(path: Path, stop: float, repeats: int) -> dict[str, Any]:
                          for tk in t))
 
     # the CS arm's step error is first order in h (about 0.5 rad/s x h, docs/fmi-import.md): 1e-3 rad at 1 ms
-    return _row("fig2_cs", f"models/fig2_rc.py, CS arm FMU at 1 ms vs native, {stop:g} s",
-                lambda: simulate(with_fmu, stop), lambda: simulate(native, stop), agreement, repeats, 1e-3)
+    row = _row("fig2_cs", f"models/fig2_rc.py, CS arm FMU at 1 ms vs native, {stop:g} s",
+               lambda: simulate(with_fmu, stop), lambda: simulate(native, stop), agreement, repeats, 1e-3)
+    row["fmpy_plant_alone_s"] = _fmpy_arm_alone(path, row, stop, repeats)
+    return row
+
+
+def _fmpy_arm_alone(path: Path, row: dict[str, Any], stop: float, repeats: int) -> float:
+    """``fmpy.simulate_fmu`` stepping the arm alone at 1 ms with the torque of the blockrc run
+    (an input table of one row per step): what any importer pays for the FMU's steps."""
+    import fmpy
+
+    from blockrc import simulate
+
+    spec = importlib.util.spec_from_file_location("bench_fig2_rc_tau", ROOT / "models" / "fig2_rc.py")
+    model = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(model)
+    result = simulate(model.build(plant=path, communication_period_s=STEP_S), stop)
+    t = np.arange(round(stop / STEP_S) + 1) * STEP_S
+    tau = result.sample("tau", np.minimum(t, stop))
+    table = np.zeros(len(t), dtype=[("time", float), ("tau[1]", float), ("tau[2]", float)])
+    table["time"], table["tau[1]"], table["tau[2]"] = t, tau[:, 0], tau[:, 1]
+
+    def alone() -> Any:
+        return fmpy.simulate_fmu(str(path), stop_time=stop, output_interval=STEP_S, fmi_type="CoSimulation",
+                                 input=table)
+
+    alone()
+    return repeat(alone, repeats).median_s
 
 
 def run(args: Any) -> dict[str, Any]:
@@ -237,6 +265,9 @@ def run(args: Any) -> dict[str, Any]:
         print(f"{row['name']:<58} blockrc {row['blockrc_s']:8.3f} s  {reference} {row['reference_s']:8.3f} s  "
               f"ratio {row['ratio']:6.1f}  agreement {row['agreement']:.1e} (<= {row['tolerance']:.0e}){flag}"
               + (f", whole run {row['agreement_full_run']:.1e}" if "agreement_full_run" in row else ""))
+        if "fmpy_plant_alone_s" in row:
+            print(f"    fmpy.simulate_fmu stepping the arm alone with the run's torque: {row['fmpy_plant_alone_s']:.3f} s, "
+                  f"{row['fmpy_plant_alone_s'] / row['reference_s']:.1f} x the native run")
         if "block_alone_s" in row:
             print(f"    the FMU block alone (its update at the 20 000 hits, no scheduler): {row['block_alone_s']:.3f} s, "
                   f"{row['block_alone_s'] / row['reference_s']:.2f} x FMPy's whole loop")
