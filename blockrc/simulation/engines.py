@@ -59,6 +59,17 @@ def _grid(ta: float, tb: float, nodes: np.ndarray) -> np.ndarray:
     return np.minimum(np.maximum.accumulate(times), tb)  # sorted even when the interval is a few ulp long
 
 
+class CompiledOpaqueHit(NamedTuple):
+    """:class:`~blockrc.simulation.evaluation.OpaqueHit` ready to call, and the leaves to update after it."""
+
+    hit: BufferedFunction
+    outside: list[int]
+    known: int
+    leaves: list[int]
+    inputs: Optional[BufferedFunction]
+    ports: list[list[int]]
+
+
 class CompiledEngine:
     """Integrates the fused system with CVODES on a normalised time grid."""
 
@@ -238,23 +249,25 @@ class CompiledEngine:
             self._events[hitting] = BufferedFunction(fn)
         return self._events[hitting]
 
-    def opaque_hit_function(self, hitting: frozenset[int]) -> Optional[tuple[BufferedFunction, list[int], list[int]]]:
-        """:meth:`FusedSystem.opaque_hit_fn` (compiled when ``jit`` is on), the
-        signals it takes and the non-symbolic leaves to update after it; None where
-        it does not apply."""
+    def opaque_hit_function(self, hitting: frozenset[int]) -> Optional[CompiledOpaqueHit]:
+        """:meth:`FusedSystem.opaque_hit_fn` (compiled when ``jit`` is on), with the
+        non-symbolic leaves to update after it; None where it does not apply."""
         key = ("opaque", hitting)
         if key not in self._events:
             made = self.fused.opaque_hit_fn(hitting)
             if made is None:
                 self._events[key] = None
             else:
-                fn, sids = made
+                fns = [made.hit] + ([made.inputs] if made.inputs is not None else [])
                 if self.options.jit:
-                    (fn,) = compile_functions([fn], f"{self._stem}_hit")
+                    fns = compile_functions(fns, f"{self._stem}_hit")
                 flat = self.fused.flat
                 leaves = [leaf.index for leaf in flat.leaves if leaf.is_periodic and leaf.rate in hitting
                           and not leaf.block.symbolic and leaf.block.update_callback is not None]
-                self._events[key] = (BufferedFunction(fn), sids, leaves)
+                self._events[key] = CompiledOpaqueHit(
+                    BufferedFunction(fns[0]), made.outside, made.known, leaves,
+                    BufferedFunction(fns[1]) if len(fns) > 1 else None, made.ports,
+                )
         return self._events[key]
 
     def _state_event_fns(self) -> tuple[ca.Function, BufferedFunction, BufferedFunction]:

@@ -8,7 +8,7 @@ system's sorted order, so they compute the same numbers.
 
 from __future__ import annotations
 
-from typing import Any, Optional, Sequence
+from typing import Any, NamedTuple, Optional, Sequence
 
 import casadi as ca
 import numpy as np
@@ -408,43 +408,71 @@ class FusedSystem:
         return self._function(f"{prefix}_{tag}", args, [_stack(sig), _stack(xd), _stack(held)], names,
                               ["signals", "xd_next", "held_next"])
 
-    def opaque_hit_fn(self, hitting: frozenset[int]) -> Optional[tuple[ca.Function, list[int]]]:
+    def opaque_hit_fn(self, hitting: frozenset[int]) -> Optional[OpaqueHit]:
         """:meth:`event_fn` for a hit that involves non-symbolic periodic blocks.
 
         Their outputs are computed outside and passed in as the extra argument
-        ``given`` (the signals listed, concatenated), except outputs declared
-        with a ``state_slice``, read from the discrete state; their discrete updates
-        are left to the caller: ``f(t, xc, xd, held, hist, p, ext, given) ->
-        (signals, xd_next, held_next)``. None when an output of such a block
-        feeds through an input (it needs values the function computes).
+        ``given`` (the signals :attr:`OpaqueHit.outside`, concatenated), except
+        outputs declared with a ``state_slice``, read from the discrete state; their
+        discrete updates are left to the caller: ``f(t, xc, xd, held, hist, p, ext,
+        given) -> (signals, xd_next, held_next)``. The inputs that outputs with
+        feedthrough need come first from :attr:`OpaqueHit.inputs` (same arguments,
+        ``given`` holding the outputs without feedthrough). None when such an input
+        depends on an output with feedthrough of a non-symbolic block, or is a
+        delayed read (block by block then).
         """
         hitting = frozenset(hitting)
         key = ("opaque", hitting)
         if key not in self._events:
-            flat = self.flat
-            sids = [
-                sid for leaf in flat.leaves if leaf.is_periodic and leaf.rate in hitting and not leaf.block.symbolic
-                for sid in leaf.output_signals
-            ]
-            if any(flat.leaves[flat.signals[sid].leaf].block.outputs[flat.signals[sid].port].depends_on for sid in sids):
-                self._events[key] = None
-            else:
-                lay = self.layout
-                from_state = {sid: self._state_output(sid) for sid in sids}
-                outside = [sid for sid in sids if from_state[sid] is None]
-                width = sum(flat.signals[sid].width for sid in outside)
-                given_sym = ca.SX.sym("given", width)
-                given, off = {}, 0
-                for sid in sids:
-                    if from_state[sid] is not None:  # read from the block's discrete state
-                        s = flat.signals[sid]
-                        given[sid] = self.xd[lay.xd[s.leaf]][from_state[sid]]
-                        continue
-                    w = flat.signals[sid].width
-                    given[sid] = given_sym[off:off + w]
-                    off += w
-                self._events[key] = (self._hit_function("blockrc_hit", hitting, given, given_sym), outside)
+            self._events[key] = self._opaque_hit(hitting)
         return self._events[key]
+
+    def _opaque_hit(self, hitting: frozenset[int]) -> Optional["OpaqueHit"]:
+        flat, lay = self.flat, self.layout
+        sids = [
+            sid for leaf in flat.leaves if leaf.is_periodic and leaf.rate in hitting and not leaf.block.symbolic
+            for sid in leaf.output_signals
+        ]
+        port_of = {sid: flat.leaves[flat.signals[sid].leaf].block.outputs[flat.signals[sid].port] for sid in sids}
+        from_state = {sid: self._state_output(sid) for sid in sids}
+        # the given values: outputs without feedthrough first (known before the hit), then the others
+        outside = [sid for sid in sids if from_state[sid] is None and not port_of[sid].depends_on]
+        feeding = [sid for sid in sids if from_state[sid] is None and port_of[sid].depends_on]
+        given_sym = ca.SX.sym("given", sum(flat.signals[sid].width for sid in outside + feeding))
+        given, off = {}, 0
+        for sid in outside + feeding:
+            w = flat.signals[sid].width
+            given[sid] = given_sym[off:off + w]
+            off += w
+        for sid in sids:
+            if from_state[sid] is not None:  # read from the block's discrete state
+                given[sid] = self.xd[lay.xd[flat.signals[sid].leaf]][from_state[sid]]
+        sig, held, xd = self._lower(hitting, given)
+        args = [self.t, self.xc, self.xd, self.held, self.hist, self.p, self.ext, given_sym]
+        names = ["t", "xc", "xd", "held", "hist", "p", "ext", "given"]
+        tag = "_".join(str(r) for r in sorted(hitting)) or "none"
+        inputs, ports = None, []
+        if feeding:
+            fed = ca.vertcat(*[given[sid] for sid in feeding])
+            needed = []
+            for sid in feeding:
+                leaf = flat.leaves[flat.signals[sid].leaf]
+                deps = port_of[sid].depends_on
+                if any(k >= len(leaf.input_signals) for k in deps):
+                    return None  # a delayed read: from the history, block by block
+                known = []  # the input ports known before the output: the others are NaN, as block by block
+                for k, source in enumerate(leaf.input_signals):
+                    if sig[source] is None or ca.depends_on(sig[source], fed):
+                        if k in deps:
+                            return None  # one non-symbolic output feeds another through: block by block
+                        continue
+                    known.append(k)
+                    needed.append(sig[source])
+                ports.append(known)
+            inputs = self._function(f"blockrc_hit_inputs_{tag}", args, [_stack(needed)], names, ["inputs"])
+        hit = self._function(f"blockrc_hit_{tag}", args, [_stack(sig), _stack(xd), _stack(held)], names,
+                             ["signals", "xd_next", "held_next"])
+        return OpaqueHit(hit, outside + feeding, len(outside), inputs, ports)
 
     def _state_output(self, sid: int) -> Optional[slice]:
         """The discrete-state entries signal ``sid`` is read from (``state_slice``), or None."""
@@ -461,6 +489,22 @@ class FusedSystem:
                 found=str(exc).splitlines()[0][:300],
                 hint="the free symbol undeclared_<k> names the input port index; declare it with depends_on=...",
             ) from exc
+
+
+class OpaqueHit(NamedTuple):
+    """A sample hit with non-symbolic periodic blocks as compiled functions (:meth:`FusedSystem.opaque_hit_fn`)."""
+
+    #: ``(t, xc, xd, held, hist, p, ext, given) -> (signals, xd_next, held_next)``.
+    hit: Any
+    #: The signals of ``given``, in order: outputs without feedthrough, then outputs with it.
+    outside: list[int]
+    #: How many of them have no feedthrough (computed before the hit).
+    known: int
+    #: ``(t, ..., given) -> inputs``: the inputs of the blocks whose outputs have
+    #: feedthrough, the ports :attr:`ports` lists, concatenated; None when there are none.
+    inputs: Any = None
+    #: Per output with feedthrough, the input ports known before it (the others are NaN).
+    ports: list[list[int]] = []
 
 
 def _stack(parts: list[Any]) -> Any:

@@ -740,17 +740,19 @@ class NumericBackend:
             """The piece from the last hit to ``t_end``: its ends and the interval's nodes inside it.
             Before the first hit the interval's own signals hold; after it, the ones with the new held values."""
             nonlocal node
+            now = None  # the discrete state and held outputs since the last hit (a hit may change them in place)
             while node < len(times) - 1 and times[node] < t_end:
                 if times[node] > t_prev:
                     if hit_before:
-                        rows.add(float(times[node]), xs[node], None, st.xd, st.held)
+                        now = now or (st.xd.copy(), st.held.copy())
+                        rows.add(float(times[node]), xs[node], None, *now)
                     else:
                         rows.add(float(times[node]), xs[node], sig[node])
                 node += 1
             if t_end == tb and not hit_before:
                 rows.add(t_end, x_end, sig[-1])
             else:
-                rows.add(t_end, x_end, None, st.xd, st.held)
+                rows.add(t_end, x_end, None, *(now or (st.xd.copy(), st.held.copy())))
             rows.end_piece()
 
         hit_times = self._hit_times_before(tb)
@@ -817,8 +819,9 @@ class NumericBackend:
 
     def _hit_partly_fused(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> Optional[np.ndarray]:
         """A hit with non-symbolic periodic blocks in one fused call: their outputs
-        (no feedthrough) before it, their updates after it. None where that does not
-        apply (an output feeds through; a value is not finite: block by block names it)."""
+        before it (those with feedthrough from the inputs a first call gives), their
+        updates after it. None where that does not apply (see
+        :meth:`FusedSystem.opaque_hit_fn`; a value is not finite: block by block names it)."""
         sim = self.sim
         st = sim.state
         plan = self._plans.get(hitting)
@@ -826,13 +829,24 @@ class NumericBackend:
             plan = self._plans[hitting] = self._plan_partly_fused(hitting)
         if not plan:
             return None
-        fn, outputs, updates = plan
+        fn, outputs, updates, feeding = plan
         res = st.resources or None
         xd, p = st.xd, st.p
         given = [  # no feedthrough: the inputs are not known yet (NaN, as block by block)
             num.output(port, t, _EMPTY, xd[xs], unknown, p[ps], res[li] if res else None)
             for num, port, li, xs, ps, unknown in outputs
         ]
+        if feeding is not None:
+            inputs_fn, fed, padding = feeding  # (the outputs with feedthrough are not read by the first call)
+            known = np.concatenate(given + [padding]) if given else padding
+            (values,) = inputs_fn(t, st.xc, xd, st.held, hist, p, st.ext, known)
+            if not all_finite(values):
+                return None
+            for num, port, li, xs, ps, unknown, places, _ in fed:
+                u = list(unknown)
+                for k, a, b in places:
+                    u[k] = values[a:b]
+                given.append(num.output(port, t, _EMPTY, xd[xs], u, p[ps], res[li] if res else None))
         given_values = given[0] if len(given) == 1 else np.concatenate(given) if given else _EMPTY
         sig, xd_next, held = fn(t, st.xc, xd, st.held, hist, p, st.ext, given_values)
         if not (all_finite(sig) and all_finite(xd_next)):
@@ -852,21 +866,33 @@ class NumericBackend:
         made = sim.engine.opaque_hit_function(hitting)
         if made is None:
             return None
-        fn, sids, leaves = made
         outputs = []
-        for sid in sids:
+        for sid in made.outside:
             s = sim.flat.signals[sid]
             leaf = sim.flat.leaves[s.leaf]
             widths = list(leaf.input_widths) + [leaf.input_widths[d.port_index] for d in leaf.block.delayed_inputs]
             unknown = tuple(np.full(w, np.nan) for w in widths)
             outputs.append((sim.numeric.leaves[s.leaf], s.port, s.leaf, lay.xd[s.leaf], lay.params[s.leaf], unknown))
+        known, fed = outputs[:made.known], outputs[made.known:]
+        feeding = None
+        if made.inputs is not None:  # where each known input port is in the first call's result
+            offset = 0
+            entries: list[tuple[Any, ...]] = []
+            for (num, port, li, xs, ps, unknown), ports in zip(fed, made.ports):
+                places = []
+                for k in ports:
+                    places.append((k, offset, offset + len(unknown[k])))
+                    offset += len(unknown[k])
+                width = sim.flat.signals[made.outside[made.known + len(entries)]].width
+                entries.append((num, port, li, xs, ps, unknown, places, width))
+            feeding = (made.inputs, entries, np.zeros(sum(entry[-1] for entry in entries)))
         updates = []
-        for li in leaves:
+        for li in made.leaves:
             leaf = sim.flat.leaves[li]
             # the inputs' columns of the signals (None: it reads delayed inputs too, from the history)
             columns = None if leaf.block.delayed_inputs else [lay.signal[sid] for sid in leaf.input_signals]
             updates.append((sim.numeric.leaves[li], li, lay.xd[li], lay.params[li], columns))
-        return fn, outputs, updates
+        return made.hit, known, updates, feeding
 
     def _hit_numeric(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
         sim = self.sim

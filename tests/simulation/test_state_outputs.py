@@ -87,3 +87,48 @@ def test_a_state_slice_outside_the_state_is_refused_when_the_diagram_is_built():
         held_loop(Filter("f", state_slice=slice(2, 3)))
     assert info.value.context["block"] == "held/f"
     assert "2:3" in info.value.context["found"]
+
+
+def fed_loop(chain=False):
+    """t -> Python block y = 2u (periodic, feedthrough) [-> a second one, y = u + 1] -> gain 3."""
+    from blockrc import PythonFunction
+
+    b = DiagramBuilder("fed")
+    one, x = b.add(Constant("one", 1.0)), b.add(Integrator("x"))
+    f = b.add(PythonFunction("f", lambda t, u: 2 * u, period_s=0.1))
+    g = b.add(Gain("g", 3.0))
+    b.connect(one.output("y"), x.input("u"))
+    b.connect(x.output("y"), f.input("u"))
+    last = f
+    if chain:
+        h = b.add(PythonFunction("h", lambda t, u: u + 1, period_s=0.1))
+        b.connect(f.output("y"), h.input("u"))
+        last = h
+    b.connect(last.output("y"), g.input("u"))
+    b.export_output(g.output("y"), "y")
+    return b.build()
+
+
+@pytest.mark.parametrize("chain", [False, True])
+def test_a_hit_with_a_non_symbolic_output_that_feeds_through_gives_the_block_by_block_numbers(chain):
+    rc = simulate(fed_loop(chain), 1.0, engine="compiled", rtol=1e-12, atol=1e-12)
+    ri = simulate(fed_loop(chain), 1.0, engine="interpreted", rtol=1e-12, atol=1e-12)
+    k = np.arange(10)
+    t = k * 0.1 + 0.05  # between hits: the values held from t_k
+    exact = 3 * (2 * k * 0.1 + (1 if chain else 0))
+    for r in (rc, ri):
+        np.testing.assert_allclose(r.sample("y", t)[:, 0], exact, rtol=0, atol=1e-9)
+    assert np.max(np.abs(rc.sample("y", t) - ri.sample("y", t))) < 1e-10
+
+
+def test_a_non_symbolic_output_with_feedthrough_is_fused_unless_it_feeds_another():
+    from blockrc.simulation.evaluation import FusedSystem
+    from blockrc.framework.layout import Layout
+
+    for chain, fused in ((False, True), (True, False)):
+        d = fed_loop(chain)
+        lay = Layout(d.flat, 17)
+        made = FusedSystem(d.flat, lay).opaque_hit_fn(frozenset({0}))
+        assert (made is not None) is fused
+        if fused:
+            assert made.inputs is not None and made.known == 0 and made.ports == [[0]]
