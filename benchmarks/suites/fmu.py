@@ -10,6 +10,9 @@ Rows:
   difference over the whole run is reported too (``agreement_full_run``: the arm
   is chaotic, and FMPy's grid ``(n + 1) * h`` differs from the exact ``k / 1000``
   by an ulp at about one point in eight, which the arm amplifies to ~1e-8 by 20 s).
+* ``cs_lag_feedthrough`` -- the same with the lag variant whose output ``w``
+  feeds through (``w = x + k u``): it is read from the FMU at each hit, after
+  the inputs are set, where FMPy reads outputs only after ``doStep``.
 * ``cs_arm`` -- the same with the paper's arm FMU (``fmus/arm_cs_fmi2.fmu``,
   ``make -C fmus``; skipped when it is not built), constant torque.
 * ``me_lag`` -- (b) the lag's Model Exchange interface over 20 s at rtol 1e-8,
@@ -245,6 +248,8 @@ def run(args: Any) -> dict[str, Any]:
         for version in (2, 3):
             rows.append(cs_rows(lags[f"lag_fmi{version}"], f"lag CS FMI {version}, 20 000 steps of 1 ms", "cs_lag",
                                 {"u": [1.0, 1.0]}, args.fmu_repeats, profile=version == 2))
+        rows.append(cs_rows(lags["lag_fmi2_feedthrough"], "lag CS FMI 2 with a feedthrough output, 20 000 x 1 ms",
+                            "cs_lag_feedthrough", {"u": [1.0, 1.0]}, args.fmu_repeats, profile=False))
     arm = ROOT / "fmus" / "arm_cs_fmi2.fmu"
     if "cs_arm" in selected:
         if arm.is_file():
