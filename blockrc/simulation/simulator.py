@@ -49,8 +49,8 @@ from .evaluation import FusedSystem, NumericSystem
 from .event_record import Event
 from .history import evaluate, fit
 from .interrupts import InterruptGuard
-from .piece_rows import PieceRows
 from .options import FAST_RATE_FRACTION, SimulationOptions
+from .piece_rows import PieceRows
 from .recording import recorded_signals
 from .result import SimulationResult
 from .run_state import RunState
