@@ -82,7 +82,7 @@ class CompiledEngine:
         k = options.nodes
         self.nodes = unit_nodes(k)
         self._events: dict[Any, Any] = {}
-        self._maps: dict[int, ca.Function] = {}
+        self._maps: dict[int, BufferedFunction] = {}
         self._stem = "blockrc_" + "".join(c if c.isalnum() else "_" for c in fused.flat.diagram.name)[:40]
         signals_map = fused.signals_fn.map(k)
         self.integrator = None
@@ -219,10 +219,10 @@ class CompiledEngine:
         times = _grid(ta, tb, self.nodes)
         if self.integrator is not None and tb > ta:
             if n not in self._maps:
-                self._maps[n] = self.integrator.map(n)
+                self._maps[n] = BufferedFunction(self.integrator.map(n), ["xf"])
             par = np.vstack((np.tile([[ta], [tb - ta]], (1, n)), xd, held, hist, p, ext))
             try:
-                xf = np.asarray(self._maps[n](x0=xc0, p=par)["xf"])
+                (xf,) = self._maps[n](x0=xc0, p=par)
             except RuntimeError as exc:
                 raise SolverError(
                     "the integrator (CVODES) failed to advance in a batch",
@@ -235,8 +235,8 @@ class CompiledEngine:
             states = [np.tile(xc0[:, i], (len(times), 1)) for i in range(n)]
         out = []
         for i, xs in enumerate(states):
-            sig = np.asarray(self.signals_map(times[None, :], xs.T, xd[:, i], held[:, i], hist[:, i], p[:, i], ext[:, i])).T
-            out.append((times.copy(), xs, sig))
+            (sig,) = self._signals(times, xs.T, xd[:, i], held[:, i], hist[:, i], p[:, i], ext[:, i])
+            out.append((times.copy(), xs, sig.T))
         return out
 
     # ------------------------------------------------------------ events

@@ -52,6 +52,7 @@ class BufferedFunction:
         self._columns_out = all(c == 1 for _, c in self._out_shapes)
         #: The inputs with entries (an empty one is never copied).
         self._sized_in = [i for i, (r, c) in enumerate(self._in_shapes) if r * c]
+        self._index_in = {fn.name_in(i): i for i in range(fn.n_in())}
         self._local = threading.local()
 
     def _buffers(self) -> tuple[Any, Any, list[np.ndarray], list[np.ndarray]]:
@@ -93,7 +94,9 @@ class BufferedFunction:
         for rest in ins[len(args):]:
             rest[:] = 0.0
         for n, a in named.items():
-            i = self.function.index_in(n)
+            i = self._index_in.get(n)
+            if i is None:
+                i = self.function.index_in(n)  # (CasADi's error names the inputs)
             _fill(ins[i], a, self._in_shapes[i])
         evaluate()
         return tuple(
