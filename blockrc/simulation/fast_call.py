@@ -94,10 +94,9 @@ class BufferedFunction:
         for rest in ins[len(args):]:
             rest[:] = 0.0
         for n, a in named.items():
-            i = self._index_in.get(n)
-            if i is None:
-                i = self.function.index_in(n)  # (CasADi's error names the inputs)
-            _fill(ins[i], a, self._in_shapes[i])
+            j = self._index_in.get(n)
+            k = self.function.index_in(n) if j is None else j  # (an unknown name: CasADi's error names the inputs)
+            _fill(ins[k], a, self._in_shapes[k])
         evaluate()
         return tuple(
             o.copy() if c == 1 else o.reshape(c, r).T.copy() for o, (r, c) in zip(outs, self._out_shapes)
