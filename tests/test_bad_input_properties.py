@@ -150,13 +150,13 @@ ENTRY_POINTS: list[EntryPoint] = [_block_entry(name) for name in sorted(VALID_BL
                extra=("parameters", "start_values", "port_map", "offset_s", "build_from_sources")),
     EntryPoint("export_fmu", export_fmu, lambda r: {"diagram": r.diagram, "path": r.folder / "tiny.fmu",
                                                     "validate": False}),
-    # (a long interval bound: a valid but large random stop time is then one interval, not a long run)
+    # (no bound on the interval: a valid but large random stop time is then one interval, not a long run)
     EntryPoint("simulate", simulate, lambda r: {"diagram": r.diagram, "stop_time_s": 0.5, "context": _fed(r.diagram),
-                                                "max_interval_s": 1e7},
+                                                "max_interval_s": 1e300},
                extra=("rtol", "atol", "engine", "whole_run", "method", "nodes", "max_interval_s", "event_tol_s", "zeno_events")),
     EntryPoint("simulate_batch", simulate_batch, lambda r: {"diagram": r.diagram, "stop_time_s": 0.5,
                                                             "contexts": [_fed(r.diagram)],
-                                                            "options": SimulationOptions(max_interval_s=1e7)}),
+                                                            "options": SimulationOptions(max_interval_s=1e300)}),
 ]
 
 
