@@ -211,21 +211,15 @@ def fig2_row(path: Path, stop: float, repeats: int) -> dict[str, Any]:
     # the CS arm's step error is first order in h (about 0.5 rad/s x h, docs/fmi-import.md): 1e-3 rad at 1 ms
     row = _row("fig2_cs", f"models/fig2_rc.py, CS arm FMU at 1 ms vs native, {stop:g} s",
                lambda: simulate(with_fmu, stop), lambda: simulate(native, stop), agreement, repeats, 1e-3)
-    row["fmpy_plant_alone_s"] = _fmpy_arm_alone(path, row, stop, repeats)
+    row["fmpy_plant_alone_s"] = _fmpy_arm_alone(path, simulate(with_fmu, stop), stop, repeats)
     return row
 
 
-def _fmpy_arm_alone(path: Path, row: dict[str, Any], stop: float, repeats: int) -> float:
+def _fmpy_arm_alone(path: Path, result: Any, stop: float, repeats: int) -> float:
     """``fmpy.simulate_fmu`` stepping the arm alone at 1 ms with the torque of the blockrc run
-    (an input table of one row per step): what any importer pays for the FMU's steps."""
+    ``result`` (an input table of one row per step): what any importer pays for the FMU's steps."""
     import fmpy
 
-    from blockrc import simulate
-
-    spec = importlib.util.spec_from_file_location("bench_fig2_rc_tau", ROOT / "models" / "fig2_rc.py")
-    model = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(model)
-    result = simulate(model.build(plant=path, communication_period_s=STEP_S), stop)
     t = np.arange(round(stop / STEP_S) + 1) * STEP_S
     tau = result.sample("tau", np.minimum(t, stop))
     table = np.zeros(len(t), dtype=[("time", float), ("tau[1]", float), ("tau[2]", float)])

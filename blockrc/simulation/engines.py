@@ -24,7 +24,7 @@ from scipy.integrate import solve_ivp
 from ..errors import SolverError
 from ..framework.layout import Layout
 from .codegen import compile_functions
-from .evaluation import FusedSystem, NumericSystem
+from .evaluation import FusedSystem, NumericSystem, OpaqueHit
 from .fast_call import BufferedFunction
 from .history import unit_nodes
 from .options import SimulationOptions
@@ -57,17 +57,6 @@ def _grid(ta: float, tb: float, nodes: np.ndarray) -> np.ndarray:
     times = ta + (tb - ta) * nodes
     times[-1] = tb
     return np.minimum(np.maximum.accumulate(times), tb)  # sorted even when the interval is a few ulp long
-
-
-class CompiledOpaqueHit(NamedTuple):
-    """:class:`~blockrc.simulation.evaluation.OpaqueHit` ready to call, and the leaves to update after it."""
-
-    hit: BufferedFunction
-    outside: list[int]
-    known: int
-    leaves: list[int]
-    inputs: Optional[BufferedFunction]
-    ports: list[list[int]]
 
 
 class CompiledEngine:
@@ -249,9 +238,10 @@ class CompiledEngine:
             self._events[hitting] = BufferedFunction(fn)
         return self._events[hitting]
 
-    def opaque_hit_function(self, hitting: frozenset[int]) -> Optional[CompiledOpaqueHit]:
-        """:meth:`FusedSystem.opaque_hit_fn` (compiled when ``jit`` is on), with the
-        non-symbolic leaves to update after it; None where it does not apply."""
+    def opaque_hit_function(self, hitting: frozenset[int]) -> Optional[tuple[OpaqueHit, list[int]]]:
+        """:meth:`FusedSystem.opaque_hit_fn` with its functions ready to call (compiled
+        when ``jit`` is on), and the non-symbolic leaves to update after it; None
+        where it does not apply."""
         key = ("opaque", hitting)
         if key not in self._events:
             made = self.fused.opaque_hit_fn(hitting)
@@ -261,13 +251,12 @@ class CompiledEngine:
                 fns = [made.hit] + ([made.inputs] if made.inputs is not None else [])
                 if self.options.jit:
                     fns = compile_functions(fns, f"{self._stem}_hit")
+                ready = made._replace(hit=BufferedFunction(fns[0]),
+                                      inputs=BufferedFunction(fns[1]) if len(fns) > 1 else None)
                 flat = self.fused.flat
                 leaves = [leaf.index for leaf in flat.leaves if leaf.is_periodic and leaf.rate in hitting
                           and not leaf.block.symbolic and leaf.block.update_callback is not None]
-                self._events[key] = CompiledOpaqueHit(
-                    BufferedFunction(fns[0]), made.outside, made.known, leaves,
-                    BufferedFunction(fns[1]) if len(fns) > 1 else None, made.ports,
-                )
+                self._events[key] = (ready, leaves)
         return self._events[key]
 
     def _state_event_fns(self) -> tuple[ca.Function, BufferedFunction, BufferedFunction]:

@@ -457,19 +457,21 @@ class Simulator:
         if not (bool(np.isfinite(sig).all()) and bool(np.isfinite(xs).all())):
             bad = int(np.flatnonzero(~np.isfinite(sig).all(axis=1) | ~np.isfinite(xs).all(axis=1))[0])
             raise NonFiniteValueError("a signal became NaN or infinite", time=f"at {float(times[bad])!r} s")
-        if self.state.final_point:  # the next interval starts with the same values
-            self.result.drop_last()
-            self.state.final_point = False
+        self._continue_final_point()
         self.result.append(times, xs, sig, sizes)
 
     def append_pieces(self, pieces: list[tuple[np.ndarray, np.ndarray, np.ndarray]]) -> None:
         """Append ``(times, xc, signals)`` pieces to the result, replacing a final point they continue."""
-        st = self.state
-        if pieces and st.final_point:  # the next interval starts with the same values
-            self.result.drop_last()
-            st.final_point = False
+        if pieces:
+            self._continue_final_point()
         for piece in pieces:
             self.result.append(*piece)
+
+    def _continue_final_point(self) -> None:
+        """Drop the recorded final point: the next interval starts with the same values."""
+        if self.state.final_point:
+            self.result.drop_last()
+            self.state.final_point = False
 
     def move_to(self, ta: float, tb: float, sig: np.ndarray, x_end: np.ndarray) -> None:
         """Move the run to the end ``tb`` of an accepted interval: its state and every delay's
@@ -775,25 +777,29 @@ class NumericBackend:
 
     def _hit_times_before(self, tb: float) -> np.ndarray:
         """The instants of the coming sample hits before ``tb``."""
-        sim = self.sim
-        clock, tick = sim.flat.clock, sim.state.next_tick
-        rates = range(len(sim.flat.rates))
+        clock, tick = self.sim.flat.clock, self.sim.state.next_tick
         times = []
         while tick is not None and (t := clock.to_time(tick)) < tb:
             times.append(t)
-            tick = min(clock.next_hit(r, tick + 1) for r in rates)
+            tick = self._tick_after(tick)
         return np.array(times)
+
+    def _tick_after(self, tick: int) -> int:
+        """The first sample hit of any rate after ``tick``."""
+        clock = self.sim.flat.clock
+        if self._one_rate:
+            return clock.next_hit(0, tick + 1)
+        return min(clock.next_hit(r, tick + 1) for r in range(len(self.sim.flat.rates)))
 
     def _hit(self, tick: int) -> np.ndarray:
         sim = self.sim
-        st, flat, clock = sim.state, sim.flat, sim.flat.clock
+        st, clock = sim.state, sim.flat.clock
         t = clock.to_time(tick)
-        rates = range(len(flat.rates))
-        hitting = self._one_rate or frozenset(r for r in rates if clock.hits(r, tick))
+        hitting = self._one_rate or frozenset(r for r in range(len(sim.flat.rates)) if clock.hits(r, tick))
         hist = sim.history_vector(t, t) if sim.layout.delays else _EMPTY
         sig = self.sample_hit(t, hitting, hist)
         sim.result.add_sample_instant(t)
-        st.next_tick = clock.next_hit(0, tick + 1) if self._one_rate else min(clock.next_hit(r, tick + 1) for r in rates)
+        st.next_tick = self._tick_after(tick)
         return sig
 
     def sample_hit(self, t: float, hitting: frozenset[int], hist: np.ndarray) -> np.ndarray:
@@ -863,9 +869,10 @@ class NumericBackend:
         sim = self.sim
         lay = sim.layout
         assert isinstance(sim.engine, CompiledEngine)
-        made = sim.engine.opaque_hit_function(hitting)
-        if made is None:
+        found = sim.engine.opaque_hit_function(hitting)
+        if found is None:
             return None
+        made, leaves = found
         outputs = []
         for sid in made.outside:
             s = sim.flat.signals[sid]
@@ -878,16 +885,15 @@ class NumericBackend:
         if made.inputs is not None:  # where each known input port is in the first call's result
             offset = 0
             entries: list[tuple[Any, ...]] = []
-            for (num, port, li, xs, ps, unknown), ports in zip(fed, made.ports):
+            for (num, port, li, xs, ps, unknown), ports, sid in zip(fed, made.ports, made.outside[made.known:]):
                 places = []
                 for k in ports:
                     places.append((k, offset, offset + len(unknown[k])))
                     offset += len(unknown[k])
-                width = sim.flat.signals[made.outside[made.known + len(entries)]].width
-                entries.append((num, port, li, xs, ps, unknown, places, width))
+                entries.append((num, port, li, xs, ps, unknown, places, sim.flat.signals[sid].width))
             feeding = (made.inputs, entries, np.zeros(sum(entry[-1] for entry in entries)))
         updates = []
-        for li in made.leaves:
+        for li in leaves:
             leaf = sim.flat.leaves[li]
             # the inputs' columns of the signals (None: it reads delayed inputs too, from the history)
             columns = None if leaf.block.delayed_inputs else [lay.signal[sid] for sid in leaf.input_signals]
